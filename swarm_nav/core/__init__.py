@@ -1,0 +1,1 @@
+"""Pure domain layer: message and state dataclasses, parameters, seeding. No rclpy."""

@@ -1,0 +1,165 @@
+"""Domain objects shared by the world, the controllers and the ROS adapters.
+
+Pure Python (stdlib only). These mirror the swarm_nav_msgs messages field for field, so the
+adapters in swarm_nav/nodes convert one into the other without any logic.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+# A robot that has not yet heard the chain carries no cardinality.
+CARDINALITY_UNKNOWN = 65535
+# Largest cardinality a valid message may carry (a chain longer than this is impossible in any
+# arena this project simulates; anything above it is treated as forged or corrupt).
+CARDINALITY_MAX = 1000
+
+NUM_PROXIMITY_SENSORS = 8
+
+
+class Role(enum.IntEnum):
+    """Robot type as transmitted (the paper's T-, D- and F-robots)."""
+
+    T = 0  # target: stationary, source of navigation information
+    D = 1  # destination seeker: must reach T
+    F = 2  # forager: random walk, relays navigation information
+
+    @classmethod
+    def parse(cls, value: str | int | Role) -> Role:
+        if isinstance(value, Role):
+            return value
+        if isinstance(value, str):
+            try:
+                return cls[value.strip().upper()]
+            except KeyError:
+                raise ValueError(f"unknown role {value!r}; allowed: T, D, F") from None
+        return cls(int(value))
+
+
+@dataclass(frozen=True, slots=True)
+class NavPayload:
+    """What one robot transmits over the IR range-and-bearing link in one control tick."""
+
+    sender_id: int
+    role: Role
+    tick: int
+    emitting: bool  # False: the robot stays silent this tick (nothing to relay yet)
+    cardinality: int = CARDINALITY_UNKNOWN
+    freshness: int = 0  # T's broadcast counter, copied by relays
+    distance_m: float = math.inf  # effective distance to T along the relay chain
+
+    def with_tick(self, tick: int) -> NavPayload:
+        return NavPayload(
+            self.sender_id, self.role, tick, self.emitting, self.cardinality,
+            self.freshness, self.distance_m,
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class Reception:
+    """A NavPayload as heard by a receiver, with the range and bearing the IR board measured."""
+
+    payload: NavPayload
+    range_m: float
+    bearing_rad: float  # in the receiver's body frame, counter-clockwise from its heading
+
+
+@dataclass(frozen=True, slots=True)
+class SensorFrame:
+    """Everything a robot senses at the start of one tick."""
+
+    robot_id: int
+    tick: int
+    proximity_m: tuple[float, ...]  # distance along each proximity ray; range_max when clear
+    proximity_range_max_m: float
+    receptions: tuple[Reception, ...] = ()  # sorted by sender id
+
+
+@dataclass(frozen=True, slots=True)
+class VelocityCommand:
+    """Body-frame velocity, as in geometry_msgs/Twist (linear.x, angular.z)."""
+
+    linear_mps: float = 0.0
+    angular_radps: float = 0.0
+
+
+STOP = VelocityCommand(0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class ControlOutput:
+    """One controller step's result: what to drive and what to transmit for this tick."""
+
+    command: VelocityCommand
+    message: NavPayload
+
+
+@dataclass(frozen=True, slots=True)
+class Pose2D:
+    x_m: float
+    y_m: float
+    theta_rad: float
+
+
+@dataclass(frozen=True, slots=True)
+class RobotSpec:
+    """A robot of the roster: identity, role and initial pose."""
+
+    robot_id: int
+    role: Role
+    pose: Pose2D
+
+
+@dataclass(frozen=True, slots=True)
+class RobotState:
+    robot_id: int
+    role: Role
+    pose: Pose2D
+    linear_mps: float
+    angular_radps: float
+    responsive: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class Link:
+    """One delivered IR transmission (sender -> receiver) of a tick."""
+
+    sender_id: int
+    receiver_id: int
+
+
+class EventKind(enum.IntEnum):
+    TRIAL_STARTED = 0
+    TARGET_REACHED = 1
+    TIMEOUT = 2
+    ROBOT_UNRESPONSIVE = 3
+    ROBOT_EXITED = 4
+    TRIAL_ABORTED = 5
+
+
+@dataclass(frozen=True, slots=True)
+class TrialEvent:
+    kind: EventKind
+    tick: int
+    sim_time_s: float
+    robot_id: int = -1
+    detail: str = ""
+
+    @property
+    def ends_trial(self) -> bool:
+        return self.kind in (EventKind.TARGET_REACHED, EventKind.TIMEOUT, EventKind.TRIAL_ABORTED)
+
+
+@dataclass(frozen=True, slots=True)
+class WorldSnapshot:
+    tick: int
+    sim_time_s: float
+    robots: tuple[RobotState, ...]
+    links: tuple[Link, ...] = field(default=())
+
+
+def robot_namespace(robot_id: int) -> str:
+    """ROS namespace of a robot: /robot_03 (two digits or more)."""
+    return f"/robot_{robot_id:02d}"
