@@ -1,0 +1,30 @@
+"""ament_python package swarm_nav: builds with colcon in a Jazzy workspace and with pip in .venv."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "swarm_nav"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="swarm_nav maintainers",
+    maintainer_email="maintainers@swarm-nav.example.org",
+    description="Cardinality-constrained communication-assisted navigation for sparse swarms.",
+    license="Apache-2.0",
+    extras_require={"test": ["pytest"]},
+    entry_points={
+        "console_scripts": [
+            # added as each node and tool lands
+        ],
+    },
+)

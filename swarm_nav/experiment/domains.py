@@ -1,0 +1,83 @@
+"""ROS domain ids that are unique among everything swarm_nav runs on this machine.
+
+Each trial holds an exclusive advisory lock (flock) on one lock file per domain id for as long
+as it runs. flock is released by the kernel when the holder dies, so a crashed orchestrator
+never leaks an id, and two orchestrators started at the same moment can never take the same
+one. Ids come from 1..100: 0 is everybody's default, and ids above 101 can collide with
+ephemeral ports (../shared/facts/ros2_from_wheels.md).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import tempfile
+from pathlib import Path
+
+DOMAIN_MIN = 1
+DOMAIN_MAX = 100
+
+
+def lock_dir() -> Path:
+    base = os.environ.get("SWARM_NAV_LOCK_DIR") or os.path.join(
+        tempfile.gettempdir(), f"swarm_nav-domains-{os.getuid()}"
+    )
+    path = Path(base)
+    path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    return path
+
+
+class DomainLease:
+    """An exclusively held ROS domain id; release() (or process exit) frees it."""
+
+    def __init__(self, domain_id: int, fd: int) -> None:
+        self.domain_id = domain_id
+        self._fd: int | None = fd
+
+    def release(self) -> None:
+        if self._fd is not None:
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> DomainLease:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+    def __del__(self) -> None:
+        self.release()
+
+
+class NoFreeDomain(RuntimeError):
+    pass
+
+
+def acquire_domain(start: int | None = None) -> DomainLease:
+    """Lock the first free domain id, scanning from `start` (default: spread by pid)."""
+    span = DOMAIN_MAX - DOMAIN_MIN + 1
+    first = (os.getpid() if start is None else start - DOMAIN_MIN) % span
+    directory = lock_dir()
+    for offset in range(span):
+        domain_id = DOMAIN_MIN + (first + offset) % span
+        fd = os.open(directory / f"{domain_id}.lock", os.O_RDWR | os.O_CREAT, 0o600)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            continue
+        return DomainLease(domain_id, fd)
+    raise NoFreeDomain(f"all ROS domain ids {DOMAIN_MIN}..{DOMAIN_MAX} are in use by swarm_nav")
+
+
+def isolated_ros_env(domain_id: int, base: dict[str, str] | None = None) -> dict[str, str]:
+    """Environment for a child process that only talks to its own trial."""
+    env = dict(os.environ if base is None else base)
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_STATIC_PEERS", None)
+    env.pop("ROS_LOCALHOST_ONLY", None)  # deprecated in Jazzy; conflicts with the range setting
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    env["PYTHONUNBUFFERED"] = "1"
+    return env

@@ -1,0 +1,42 @@
+"""Shared fixtures: an isolated ROS domain per test that needs the middleware."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from swarm_nav.experiment.domains import DomainLease, acquire_domain, isolated_ros_env
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture
+def ros_domain() -> Iterator[DomainLease]:
+    """A ROS domain id no other swarm_nav trial or test on this machine is using."""
+    lease = acquire_domain()
+    try:
+        yield lease
+    finally:
+        lease.release()
+
+
+@pytest.fixture
+def ros_env(ros_domain: DomainLease) -> dict[str, str]:
+    """Environment for child processes: the isolated domain with LOCALHOST discovery."""
+    return isolated_ros_env(ros_domain.domain_id)
+
+
+@pytest.fixture(scope="session")
+def python_exe() -> str:
+    return sys.executable
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    # The tier of a test is its folder (DESIGN.md §10): `pytest -m "not system"` skips the slow one.
+    for item in items:
+        tier = Path(str(item.fspath)).relative_to(REPO / "tests").parts[0]
+        if tier in ("ros", "system"):
+            item.add_marker(getattr(pytest.mark, tier))
