@@ -24,7 +24,8 @@ setup(
     extras_require={"test": ["pytest"]},
     entry_points={
         "console_scripts": [
-            # added as each node and tool lands
+            "world_node = swarm_nav.nodes.world_node:main",
+            "robot_node = swarm_nav.nodes.robot_node:main",
         ],
     },
 )

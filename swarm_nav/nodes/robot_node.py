@@ -1,0 +1,144 @@
+"""robot_node: one robot's controller as a ROS node.
+
+It knows nothing of the simulation (docs/hardware.md): each SensorFrame on `sensors` (relative
+to the robot's namespace, e.g. /robot_03/sensors) gets exactly one answer, a NavMessage on
+/swarm/tx and a TwistStamped on `cmd_vel`, both stamped with the frame's tick. A frame that
+repeats the last tick (a resend) gets the same answer again; an older one is ignored, so the
+robot's behaviour depends only on the sequence of distinct frames it saw, whatever the timing.
+
+Receptions are validated before the controller sees them: bad or forged ones are dropped and
+counted (logged, published in the summary file).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import rclpy
+from geometry_msgs.msg import TwistStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from swarm_nav_msgs.msg import NavMessage, SensorFrame
+
+from swarm_nav.controllers import make_controller
+from swarm_nav.core import types as t
+from swarm_nav.core.params import ControllerParams, ProximityParams, RobotPhysicsParams
+from swarm_nav.core.seeding import robot_rng
+from swarm_nav.core.validation import DropCounter
+from swarm_nav.nodes import convert
+from swarm_nav.nodes.drain import DrainLoop, Interrupted
+from swarm_nav.nodes.ros_params import declare, declare_dataclass
+
+QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+
+class RobotNode(Node):
+    def __init__(self) -> None:
+        super().__init__("robot")
+        self.robot_id = declare(self, "robot_id", 0, "this robot's id (0..65534)")
+        role = declare(self, "role", "F", "T (target), D (must reach T) or F (forager)")
+        seed = declare(self, "seed", 1, "trial seed; this robot's randomness derives from it")
+        self.controller_params = declare_dataclass(self, ControllerParams(), "controller.")
+        limits = declare_dataclass(self, RobotPhysicsParams(), "robot.")
+        proximity = declare_dataclass(self, ProximityParams(), "proximity.")
+        self.dt_s = declare(
+            self, "control_period_s", 0.1,
+            "seconds between two sensor frames (the world's or driver's control period)")
+        self.summary_file = declare(
+            self, "summary_file", "", "write this robot's counters here as JSON at exit")
+        if not 0 <= self.robot_id < 65535:
+            raise ValueError(f"parameter robot_id: {self.robot_id} is not in 0..65534")
+        self.role = t.Role.parse(role)
+        self.controller = make_controller(
+            self.robot_id, self.role, self.controller_params, robot_rng(seed, self.robot_id),
+            limits, proximity.angles_deg)
+        self.drops = DropCounter()
+        self.last_tick = -1
+        self.last_answer: tuple[NavMessage, TwistStamped] | None = None
+        self.ticks = 0
+        self._reported_drops = 0
+
+        self.tx_pub = self.create_publisher(NavMessage, "/swarm/tx", QOS)
+        self.cmd_pub = self.create_publisher(TwistStamped, "cmd_vel", QOS)
+        self.create_subscription(SensorFrame, "sensors", self._on_frame, QOS)
+        self.loop = DrainLoop(self)
+        self.get_logger().info(
+            f"robot {self.robot_id} role {self.role.name} algorithm "
+            f"{self.controller_params.algorithm}")
+
+    def _on_frame(self, msg: SensorFrame) -> None:
+        if msg.robot_id != self.robot_id:
+            self.drops.add("frame_for_other_robot")
+            return
+        if msg.tick < self.last_tick:
+            return  # a stale resend: already answered
+        if msg.tick == self.last_tick and self.last_answer is not None:
+            nav, cmd = self.last_answer  # the world did not get our answer: say it again
+        else:
+            frame = convert.msg_to_sensor_frame(msg, self.robot_id, self.drops)
+            output = self.controller.step(frame, self.dt_s)
+            stamp = msg.header.stamp
+            nav = convert.nav_to_msg(output.message, stamp)
+            cmd = convert.command_to_msg(output.command, self.robot_id, stamp)
+            self.last_tick, self.last_answer = msg.tick, (nav, cmd)
+            self.ticks += 1
+        self.tx_pub.publish(nav)
+        self.cmd_pub.publish(cmd)
+        if self.drops.total != self._reported_drops:
+            self._reported_drops = self.drops.total
+            self.get_logger().warn(f"dropped receptions so far: {self.drops.as_dict()}")
+
+    def run(self) -> None:
+        while True:
+            self.loop.spin_once(1.0)
+
+    def write_summary(self) -> None:
+        summary = {
+            "robot_id": self.robot_id,
+            "role": self.role.name,
+            "algorithm": self.controller_params.algorithm,
+            "ticks": self.ticks,
+            "last_tick": self.last_tick,
+            "dropped_messages": self.drops.as_dict(),
+            "state": self.controller.state(),
+        }
+        line = f"exit after {self.ticks} ticks, dropped {self.drops.as_dict()} receptions"
+        if self.context.ok():
+            self.get_logger().info(line)
+        else:  # SIGINT already shut the context down: rosout is gone
+            print(f"[robot_{self.robot_id:02d}] {line}", file=sys.stderr)
+        if self.summary_file:
+            path = Path(self.summary_file)
+            tmp = path.with_suffix(".tmp")
+            tmp.write_text(json.dumps(summary, indent=2, default=str))
+            tmp.replace(path)
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = RobotNode()
+        node.run()
+    except (KeyboardInterrupt, Interrupted, ExternalShutdownException):
+        pass
+    except ValueError as exc:
+        print(f"robot_node: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.write_summary()
+            node.loop.destroy()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

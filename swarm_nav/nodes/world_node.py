@@ -1,0 +1,353 @@
+"""world_node: the simulated arena as a ROS node, in deterministic lockstep.
+
+Tick k (DESIGN.md §4): publish /clock, every robot's SensorFrame and /world/state for tick k;
+wait until every live robot has answered tick k with a NavMessage on /swarm/tx and a
+TwistStamped on its cmd_vel (matched by tick, never by arrival order); step the world; go on.
+A robot that has not answered after `unresponsive_timeout_s` of wall time is declared
+unresponsive (TrialEvent), stopped, and no longer waited for.
+
+In `realtime` mode the world is paced by the wall clock instead and uses whatever command each
+robot sent last (demos, hardware-in-the-loop); there is no determinism in that mode.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+import yaml
+from geometry_msgs.msg import Point, TwistStamped
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import ColorRGBA
+from swarm_nav_msgs.msg import NavMessage, SensorFrame, TrialEvent, WorldState
+from visualization_msgs.msg import Marker, MarkerArray
+
+from swarm_nav.core import types as t
+from swarm_nav.core.params import WorldParams
+from swarm_nav.core.roster import roster_from_dicts
+from swarm_nav.core.validation import DropCounter
+from swarm_nav.nodes import convert
+from swarm_nav.nodes.drain import DrainLoop, Interrupted
+from swarm_nav.nodes.ros_params import declare, declare_dataclass
+from swarm_nav.world.world import World, validate_roster
+
+# Reliable with a deep history: in lockstep at most a few messages per topic are in flight, and
+# the recorder must never lose one when it falls a little behind.
+DATA_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+# Late joiners (echo, a recorder started late) still get every event of the trial.
+EVENTS_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+TX_TOPIC = "/swarm/tx"
+
+ROLE_COLORS = {
+    t.Role.T: ColorRGBA(r=0.85, g=0.1, b=0.1, a=1.0),
+    t.Role.D: ColorRGBA(r=0.1, g=0.35, b=0.9, a=1.0),
+    t.Role.F: ColorRGBA(r=0.45, g=0.45, b=0.45, a=1.0),
+}
+
+
+class WorldNode(Node):
+    def __init__(self) -> None:
+        super().__init__("world")
+        self.params: WorldParams = declare_dataclass(self, WorldParams())
+        self.seed = declare(self, "seed", 1, "trial seed: the world's noise derives from it")
+        roster_file = declare(self, "roster_file", "",
+                              "YAML file with `robots: [{id, role, x, y, theta}]`")
+        self.mode = declare(self, "mode", "lockstep", "lockstep (deterministic) or realtime")
+        self.unresponsive_timeout_s = declare(
+            self, "unresponsive_timeout_s", 5.0,
+            "wall-clock seconds a robot may miss the tick barrier before it is declared "
+            "unresponsive")
+        self.resend_period_s = declare(
+            self, "resend_period_s", 1.0,
+            "wall-clock seconds after which a robot that has not answered gets its frame again")
+        self.startup_timeout_s = declare(
+            self, "startup_timeout_s", 60.0,
+            "wall-clock seconds to wait for every robot (and the recorder) before tick 0")
+        self.expect_recorder = declare(
+            self, "expect_recorder", False,
+            "wait until a recorder subscribes to every topic before tick 0")
+        self.markers_every_ticks = declare(
+            self, "markers_every_ticks", 5, "publish /world/markers every N ticks (0: never)")
+        self.result_file = declare(
+            self, "result_file", "", "write the trial's outcome and events here as JSON at the end")
+        self.exit_on_finish = declare(
+            self, "exit_on_finish", True, "exit when the referee ends the trial")
+        if self.mode not in ("lockstep", "realtime"):
+            raise ValueError(f"parameter mode: {self.mode!r}; allowed: lockstep, realtime")
+
+        self.roster = self._load_roster(roster_file)
+        validate_roster(self.params, self.roster)
+        self.world = World(self.params, self.roster, self.seed)
+        self.period_ns = round(self.params.timing.control_period_s * 1e9)
+        self.drops = DropCounter()
+        self.ids = [r.robot_id for r in self.roster]
+
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10)
+        self.state_pub = self.create_publisher(WorldState, "/world/state", DATA_QOS)
+        self.markers_pub = self.create_publisher(MarkerArray, "/world/markers", 10)
+        self.events_pub = self.create_publisher(TrialEvent, "/experiment/events", EVENTS_QOS)
+        self.sensor_pubs = {
+            rid: self.create_publisher(
+                SensorFrame, f"{t.robot_namespace(rid)}/sensors", DATA_QOS)
+            for rid in self.ids
+        }
+        # Replies of the tick being waited for, keyed by robot id.
+        self.pending_tx: dict[int, t.NavPayload] = {}
+        self.pending_cmd: dict[int, t.VelocityCommand] = {}
+        self.create_subscription(NavMessage, TX_TOPIC, self._on_tx, DATA_QOS)
+        for rid in self.ids:
+            self.create_subscription(
+                TwistStamped, f"{t.robot_namespace(rid)}/cmd_vel",
+                lambda msg, rid=rid: self._on_cmd(rid, msg), DATA_QOS)
+        self.loop = DrainLoop(self)
+        self.wall_start = time.monotonic()
+        self.first_tick_wall: float | None = None
+        self.get_logger().info(
+            f"{len(self.ids)} robots, seed {self.seed}, mode {self.mode}, "
+            f"IR range {self.params.medium.ir_range_m} m")
+
+    # --- parameters ---------------------------------------------------------------------------
+
+    def _load_roster(self, roster_file: str) -> tuple[t.RobotSpec, ...]:
+        if roster_file:
+            data = yaml.safe_load(Path(roster_file).read_text())
+            return roster_from_dicts(data["robots"])
+        ids = declare(self, "robot_ids", [0, 1], "robot ids (when no roster_file is given)")
+        roles = declare(self, "robot_roles", ["T", "D"], "role of each robot id: T, D or F")
+        poses = declare(self, "robot_poses", [0.8, 0.8, 0.0, -0.8, -0.8, 0.0],
+                        "x, y, theta of each robot id, flattened (m, m, rad)")
+        if not (len(ids) == len(roles) and len(poses) == 3 * len(ids)):
+            raise ValueError("robot_ids, robot_roles and robot_poses (3 per robot) disagree")
+        return roster_from_dicts(
+            {"id": i, "role": r, "x": poses[3 * k], "y": poses[3 * k + 1],
+             "theta": poses[3 * k + 2]}
+            for k, (i, r) in enumerate(zip(ids, roles, strict=True)))
+
+    # --- inbound ------------------------------------------------------------------------------
+
+    def _on_tx(self, msg: NavMessage) -> None:
+        payload = convert.msg_to_nav(msg)
+        if isinstance(payload, str):
+            self.drops.add(payload)
+        elif payload.sender_id not in self.sensor_pubs:
+            self.drops.add("unknown_sender")
+        elif payload.tick == self.world.tick:
+            self.pending_tx[payload.sender_id] = payload
+        elif payload.tick > self.world.tick:
+            self.drops.add("future_tick")  # nobody can answer a tick not yet published
+
+    def _on_cmd(self, robot_id: int, msg: TwistStamped) -> None:
+        tick, rest = divmod(convert.stamp_ns(msg.header.stamp), self.period_ns)
+        command = convert.msg_to_command(msg)
+        if isinstance(command, str) or rest:
+            self.drops.add("bad_twist" if isinstance(command, str) else "bad_stamp")
+        elif tick == self.world.tick:
+            self.pending_cmd[robot_id] = command
+        elif tick > self.world.tick:
+            self.drops.add("future_tick")
+
+    # --- outbound -----------------------------------------------------------------------------
+
+    def _publish_tick(self, frames: dict[int, t.SensorFrame], snapshot: t.WorldSnapshot) -> None:
+        tick = self.world.tick
+        self.clock_pub.publish(Clock(clock=convert.tick_stamp(tick, self.period_ns)))
+        self.state_pub.publish(convert.snapshot_to_msg(snapshot, self.period_ns))
+        for rid, frame in frames.items():
+            self.sensor_pubs[rid].publish(convert.sensor_frame_to_msg(frame, self.period_ns))
+        if self.markers_every_ticks > 0 and tick % self.markers_every_ticks == 0:
+            self.markers_pub.publish(self._markers(snapshot))
+
+    def _publish_events(self, events) -> None:
+        for event in events:
+            self.events_pub.publish(convert.event_to_msg(event, self.period_ns))
+            self.get_logger().info(
+                f"event {event.kind.name} at {event.sim_time_s:.1f} s"
+                + (f" robot {event.robot_id}" if event.robot_id >= 0 else "")
+                + (f": {event.detail}" if event.detail else ""))
+
+    def _markers(self, snapshot: t.WorldSnapshot) -> MarkerArray:
+        stamp = convert.tick_stamp(snapshot.tick, self.period_ns)
+        radius = self.params.robot.radius_m
+        markers = []
+        for r in snapshot.robots:
+            m = Marker(action=Marker.ADD, type=Marker.CYLINDER, ns="robots", id=r.robot_id)
+            m.header.stamp, m.header.frame_id = stamp, convert.ARENA_FRAME
+            m.pose.position.x, m.pose.position.y = r.pose.x_m, r.pose.y_m
+            m.pose.orientation.z = math.sin(r.pose.theta_rad / 2)
+            m.pose.orientation.w = math.cos(r.pose.theta_rad / 2)
+            m.scale.x = m.scale.y = 2 * radius
+            m.scale.z = 0.05
+            m.color = ROLE_COLORS[r.role]
+            markers.append(m)
+        links = Marker(action=Marker.ADD, type=Marker.LINE_LIST, ns="ir_links", id=0)
+        links.header.stamp, links.header.frame_id = stamp, convert.ARENA_FRAME
+        links.pose.orientation.w = 1.0
+        links.scale.x = 0.004
+        links.color = ColorRGBA(r=0.1, g=0.7, b=0.2, a=0.6)
+        poses = {r.robot_id: r.pose for r in snapshot.robots}
+        for lk in snapshot.links:
+            a, b = poses[lk.sender_id], poses[lk.receiver_id]
+            links.points += [Point(x=a.x_m, y=a.y_m, z=0.05), Point(x=b.x_m, y=b.y_m, z=0.05)]
+        markers.append(links)
+        return MarkerArray(markers=markers)
+
+    # --- start-up -----------------------------------------------------------------------------
+
+    def _missing_endpoints(self) -> list[int]:
+        extra = 1 if self.expect_recorder else 0
+        missing = []
+        for rid in self.ids:
+            ns = t.robot_namespace(rid)
+            if (self.count_subscribers(f"{ns}/sensors") < 1 + extra
+                    or self.count_publishers(f"{ns}/cmd_vel") < 1
+                    or self.count_subscribers(f"{ns}/cmd_vel") < 1 + extra):
+                missing.append(rid)
+        if self.count_publishers(TX_TOPIC) < len(self.ids) - len(missing):
+            # Some robot's /swarm/tx publisher is still unknown: wait for everybody.
+            missing = missing or list(self.ids)
+        if extra and (self.count_subscribers("/world/state") < 1
+                      or self.count_subscribers(TX_TOPIC) < 2
+                      or self.count_subscribers("/experiment/events") < 1):
+            missing = missing or list(self.ids)
+        return missing
+
+    def wait_for_swarm(self) -> None:
+        deadline = time.monotonic() + self.startup_timeout_s
+        missing = self._missing_endpoints()
+        while missing and time.monotonic() < deadline:
+            self.loop.spin_once(0.05)
+            missing = self._missing_endpoints()
+        for rid in missing:
+            self._publish_events([self.world.mark_unresponsive(rid, "never came up")])
+
+    # --- the loop -----------------------------------------------------------------------------
+
+    def run(self) -> None:
+        self.wait_for_swarm()
+        frames, snapshot = self.world.sense(), self.world.snapshot()
+        self._publish_events([self.world.start_event()])
+        self.first_tick_wall = time.monotonic()
+        self.get_logger().info(
+            f"tick 0 after {self.first_tick_wall - self.wall_start:.2f} s of start-up")
+        step = self._lockstep_replies if self.mode == "lockstep" else self._realtime_replies
+        while not self.world.finished:
+            self._publish_tick(frames, snapshot)
+            commands, transmissions = step(frames)
+            result = self.world.step(commands, transmissions)
+            frames, snapshot = result.frames, result.snapshot
+            self._publish_events(result.events)
+        self._publish_tick(frames, snapshot)  # the final state, for the recorder and tools
+        # Reliable delivery of the last messages before the process may exit.
+        for pub in (self.state_pub, self.events_pub):
+            pub.wait_for_all_acked(Duration(seconds=2.0))
+        if not self.exit_on_finish:
+            while True:
+                self.loop.spin_once(1.0)
+
+    def _lockstep_replies(self, frames):
+        self.pending_tx.clear()
+        self.pending_cmd.clear()
+        published = last_send = time.monotonic()
+        while True:
+            live = self.world.responsive_ids
+            waiting = [r for r in live if r not in self.pending_tx or r not in self.pending_cmd]
+            if not waiting:
+                break
+            now = time.monotonic()
+            if now - published >= self.unresponsive_timeout_s:
+                for rid in waiting:
+                    self._publish_events([self.world.mark_unresponsive(
+                        rid, f"no reply to tick {self.world.tick} within "
+                             f"{self.unresponsive_timeout_s:g} s")])
+                break
+            if now - last_send >= self.resend_period_s:
+                # A frame may have been published before the robot's reader matched.
+                for rid in waiting:
+                    if rid in frames:
+                        self.sensor_pubs[rid].publish(
+                            convert.sensor_frame_to_msg(frames[rid], self.period_ns))
+                last_send = now
+            self.loop.spin_once(min(self.resend_period_s, 0.5))
+        live = set(self.world.responsive_ids)
+        commands = {r: c for r, c in self.pending_cmd.items() if r in live}
+        transmissions = {r: p for r, p in self.pending_tx.items() if r in live}
+        return commands, transmissions
+
+    def _realtime_replies(self, frames):
+        deadline = time.monotonic() + self.params.timing.control_period_s
+        self.pending_tx.clear()
+        while (remaining := deadline - time.monotonic()) > 0:
+            self.loop.spin_once(remaining)
+        return dict(self.pending_cmd), dict(self.pending_tx)
+
+    # --- results ------------------------------------------------------------------------------
+
+    def summary(self, status: str) -> dict:
+        now = time.monotonic()
+        first = self.first_tick_wall
+        events = [
+            {"kind": e.kind.name, "tick": e.tick, "sim_time_s": e.sim_time_s,
+             "robot_id": e.robot_id, "detail": e.detail}
+            for e in self.world.events
+        ]
+        ended = next((e for e in self.world.events if e.ends_trial), None)
+        return {
+            "status": status,
+            "outcome": {t.EventKind.TARGET_REACHED: "reached", t.EventKind.TIMEOUT: "timeout"}.get(
+                ended.kind, "error") if ended else "error",
+            "ticks": self.world.tick,
+            "sim_time_s": self.world.sim_time_s,
+            "startup_s": (first - self.wall_start) if first else None,
+            "wall_run_s": (now - first) if first else None,
+            "events": events,
+            "unresponsive": [r for r in self.ids if r not in self.world.responsive_ids],
+            "dropped_messages": self.drops.as_dict(),
+        }
+
+    def write_result(self, status: str) -> None:
+        if not self.result_file:
+            return
+        path = Path(self.result_file)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(self.summary(status), indent=2))
+        tmp.replace(path)  # atomic: a reader never sees half a file
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = None
+    status = "error"
+    try:
+        node = WorldNode()
+        node.run()
+        status = "finished"
+    except (KeyboardInterrupt, Interrupted, ExternalShutdownException):
+        status = "interrupted"
+    except ValueError as exc:  # bad parameters or roster: say which, exit 2 like a CLI
+        print(f"world_node: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.write_result(status)
+            node.loop.destroy()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0 if status in ("finished", "interrupted") else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
