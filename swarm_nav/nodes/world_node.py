@@ -116,6 +116,7 @@ class WorldNode(Node):
         self.loop = DrainLoop(self)
         self.wall_start = time.monotonic()
         self.first_tick_wall: float | None = None
+        self.first_tick_unix: float | None = None
         self.get_logger().info(
             f"{len(self.ids)} robots, seed {self.seed}, mode {self.mode}, "
             f"IR range {self.params.medium.ir_range_m} m")
@@ -241,6 +242,7 @@ class WorldNode(Node):
         frames, snapshot = self.world.sense(), self.world.snapshot()
         self._publish_events([self.world.start_event()])
         self.first_tick_wall = time.monotonic()
+        self.first_tick_unix = time.time()
         self.get_logger().info(
             f"tick 0 after {self.first_tick_wall - self.wall_start:.2f} s of start-up")
         step = self._lockstep_replies if self.mode == "lockstep" else self._realtime_replies
@@ -312,6 +314,7 @@ class WorldNode(Node):
             "ticks": self.world.tick,
             "sim_time_s": self.world.sim_time_s,
             "startup_s": (first - self.wall_start) if first else None,
+            "first_tick_unix_s": self.first_tick_unix,
             "wall_run_s": (now - first) if first else None,
             "events": events,
             "unresponsive": [r for r in self.ids if r not in self.world.responsive_ids],

@@ -1,0 +1,300 @@
+"""Experiment configuration: one YAML file, validated with pydantic before anything starts.
+
+The physics, medium and controller sections are generated from the parameter dataclasses of
+swarm_nav/core/params.py (field names, types, defaults and the `ge`/`gt`/`le`/`lt`/`choices`
+bounds in their metadata), so a parameter added there is configurable here with no second list
+to keep in step. Every error becomes one line naming the key path and what is allowed.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import functools
+import hashlib
+import json
+import typing
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
+
+from swarm_nav.core import params as core_params
+from swarm_nav.experiment.placement import PlacementError, PlacementSpec, count_arrangements, place
+
+ALGORITHMS = ("random_walk", "can", "cardinality")
+# Fast DDS LOCALHOST discovery probes about 32 participants per host and domain
+# (facts/ros2_from_wheels.md): the robots, the world and the recorder must fit.
+MAX_POPULATION = 28
+DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "config" / "default.yaml"
+
+
+class ConfigError(Exception):
+    """A configuration problem, already phrased as one line for the user."""
+
+
+STRICT = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+
+def _float_ok(value: Any) -> Any:
+    # YAML writes 2 for 2.0: accept ints where floats are wanted, nothing else.
+    return float(value) if isinstance(value, int) and not isinstance(value, bool) else value
+
+
+@functools.cache
+def model_for(cls: type) -> type[BaseModel]:
+    """A strict pydantic model mirroring a params dataclass (nested dataclasses included)."""
+    hints = typing.get_type_hints(cls)
+    fields: dict[str, Any] = {}
+    validators: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        hint = hints[f.name]
+        default = f.default
+        meta = dict(f.metadata or {})
+        if dataclasses.is_dataclass(hint):
+            sub = model_for(hint)
+            fields[f.name] = (sub, Field(default_factory=sub))
+            continue
+        if "choices" in meta:
+            hint = Literal[tuple(meta["choices"])]
+        bounds = {k: meta[k] for k in ("ge", "gt", "le", "lt") if k in meta}
+        if typing.get_origin(hint) is tuple:
+            hint = list[float]
+            default = list(default)
+        fields[f.name] = (hint, Field(default=default, description=meta.get("doc"), **bounds))
+        if hint is float or hint == list[float]:
+            validators[f.name] = f.name
+    float_fields = [n for n in validators]
+
+    def coerce(cls_, value):
+        if isinstance(value, list):
+            return [_float_ok(v) for v in value]
+        return _float_ok(value)
+
+    validator_defs = {}
+    if float_fields:
+        validator_defs["coerce_floats"] = field_validator(*float_fields, mode="before")(
+            classmethod(coerce))
+    return create_model(
+        cls.__name__.replace("Params", "Config"), __config__=STRICT,
+        __validators__=validator_defs, **fields)
+
+
+ControllerConfig = model_for(core_params.ControllerParams)
+
+
+class PlacementConfig(BaseModel):
+    model_config = STRICT
+    mode: Literal["lattice", "random"] = "lattice"
+    corner_margin_m: float = Field(0.15, gt=0)
+    wall_margin_m: float = Field(0.06, gt=0)
+    max_arrangements: int = Field(4, ge=1, le=1000)
+    seed: int = Field(0, ge=0)
+    arrangements: Literal["all"] | list[int] = "all"
+
+    coerce_floats = field_validator("corner_margin_m", "wall_margin_m", mode="before")(
+        classmethod(lambda cls, v: _float_ok(v)))
+
+
+class RuntimeConfig(BaseModel):
+    model_config = STRICT
+    mode: Literal["lockstep", "realtime"] = "lockstep"
+    unresponsive_timeout_s: float = Field(5.0, gt=0)
+    startup_timeout_s: float = Field(60.0, gt=0)
+    trial_wall_timeout_s: float = Field(900.0, gt=0)
+    shutdown_timeout_s: float = Field(10.0, gt=0)
+    record: bool = True
+
+    coerce_floats = field_validator(
+        "unresponsive_timeout_s", "startup_timeout_s", "trial_wall_timeout_s",
+        "shutdown_timeout_s", mode="before")(classmethod(lambda cls, v: _float_ok(v)))
+
+
+ArenaConfig = model_for(core_params.ArenaParams)
+RobotConfig = model_for(core_params.RobotPhysicsParams)
+MediumConfig = model_for(core_params.MediumParams)
+ProximityConfig = model_for(core_params.ProximityParams)
+TimingConfig = model_for(core_params.TimingParams)
+WORLD_SECTIONS = ("arena", "robot", "medium", "proximity", "timing")
+
+
+class ExperimentConfig(BaseModel):
+    model_config = STRICT
+    name: str = Field("experiment", min_length=1, max_length=80, pattern=r"^[A-Za-z0-9_.-]+$")
+    seed: int = Field(1, ge=0, le=2**31 - 1)
+    repeats: int = Field(1, ge=1, le=1000)
+    algorithms: list[Literal["random_walk", "can", "cardinality"]] = Field(
+        default_factory=lambda: ["cardinality"], min_length=1)
+    populations: list[int] = Field(default_factory=lambda: [6], min_length=1)
+    arena: ArenaConfig = Field(default_factory=ArenaConfig)
+    robot: RobotConfig = Field(default_factory=RobotConfig)
+    medium: MediumConfig = Field(default_factory=MediumConfig)
+    proximity: ProximityConfig = Field(default_factory=ProximityConfig)
+    timing: TimingConfig = Field(default_factory=TimingConfig)
+    controller: ControllerConfig = Field(default_factory=ControllerConfig)
+    placement: PlacementConfig = Field(default_factory=PlacementConfig)
+    runtime: RuntimeConfig = Field(default_factory=RuntimeConfig)
+
+    @field_validator("populations")
+    @classmethod
+    def _populations(cls, value: list[int]) -> list[int]:
+        for n in value:
+            if not 2 <= n <= MAX_POPULATION:
+                raise ValueError(f"population {n} not in 2..{MAX_POPULATION}")
+        if len(set(value)) != len(value):
+            raise ValueError("populations repeat")
+        return value
+
+
+# --- loading ---------------------------------------------------------------------------------
+
+def _loc(loc: tuple) -> str:
+    return ".".join(str(p) for p in loc) or "(top level)"
+
+
+def _allowed_keys(loc: tuple) -> list[str]:
+    model: Any = ExperimentConfig
+    for part in loc[:-1]:
+        field = model.model_fields.get(str(part)) if isinstance(model, type) else None
+        if field is None or not (isinstance(field.annotation, type)
+                                 and issubclass(field.annotation, BaseModel)):
+            return []
+        model = field.annotation
+    return sorted(model.model_fields)
+
+
+def _describe(error: dict) -> str:
+    loc = error["loc"]
+    if error["type"] == "extra_forbidden":
+        allowed = _allowed_keys(loc)
+        return f"{_loc(loc)}: unknown key" + (f"; allowed: {', '.join(allowed)}" if allowed else "")
+    got = error.get("input")
+    shown = "" if isinstance(got, dict) else f" (got {got!r})"
+    return f"{_loc(loc)}: {error['msg']}{shown}"
+
+
+def set_override(data: dict, assignment: str) -> None:
+    """Apply one `key.path=value` override; the value is parsed as YAML."""
+    if "=" not in assignment:
+        raise ConfigError(f"--set {assignment!r}: expected key.path=value")
+    key, raw = assignment.split("=", 1)
+    parts = [p for p in key.strip().split(".") if p]
+    if not parts:
+        raise ConfigError(f"--set {assignment!r}: empty key")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError:
+        value = raw
+    node = data
+    for part in parts[:-1]:
+        child = node.get(part)
+        if child is None:
+            child = node[part] = {}
+        if not isinstance(child, dict):
+            raise ConfigError(f"--set {key}: {part} is not a section")
+        node = child
+    node[parts[-1]] = value
+
+
+def read_yaml(path: Path) -> dict:
+    try:
+        text = Path(path).read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: config file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read config file ({exc})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark else ""
+        raise ConfigError(f"{path}:{where} not valid YAML") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: the top level must be a mapping of keys")
+    return data
+
+
+@dataclasses.dataclass(frozen=True)
+class Experiment:
+    """A validated experiment, with what the trials need derived from it."""
+
+    config: ExperimentConfig
+    source: str
+
+    @property
+    def resolved(self) -> dict:
+        return self.config.model_dump(mode="json")
+
+    @property
+    def digest(self) -> str:
+        canonical = json.dumps(self.resolved, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(canonical.encode()).hexdigest()
+
+    def world_params(self) -> core_params.WorldParams:
+        data = self.resolved
+        return core_params.replace_fields(
+            core_params.WorldParams(), {k: data[k] for k in WORLD_SECTIONS})
+
+    def controller_params(self, algorithm: str) -> core_params.ControllerParams:
+        values = dict(self.resolved["controller"], algorithm=algorithm)
+        return core_params.replace_fields(core_params.ControllerParams(), values)
+
+    def placement_spec(self) -> PlacementSpec:
+        p = self.config.placement
+        return PlacementSpec(p.mode, p.corner_margin_m, p.wall_margin_m, p.max_arrangements,
+                             p.seed)
+
+    def arrangements(self, population: int) -> list[int]:
+        total = count_arrangements(self.placement_spec(), self.config.arena.side_m, population)
+        chosen = self.config.placement.arrangements
+        return list(range(total)) if chosen == "all" else [a for a in chosen if a < total]
+
+
+def load_experiment(path: Path | None = None, overrides: list[str] = ()) -> Experiment:
+    """Read, override, validate and check feasibility. Raises ConfigError with one line."""
+    source = Path(path) if path else DEFAULT_CONFIG
+    data = copy.deepcopy(read_yaml(source))
+    for assignment in overrides:
+        set_override(data, assignment)
+    try:
+        config = ExperimentConfig.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors()
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        raise ConfigError(f"{source}: {_describe(errors[0])}{more}") from None
+    experiment = Experiment(config, str(source))
+    _check_feasible(experiment, source)
+    return experiment
+
+
+def _check_feasible(experiment: Experiment, source: Path) -> None:
+    cfg = experiment.config
+    if "algorithm" in cfg.controller.model_fields_set:
+        raise ConfigError(f"{source}: controller.algorithm: set the list `algorithms` instead")
+    radius = cfg.robot.radius_m
+    if cfg.arena.side_m <= 4 * radius:
+        raise ConfigError(f"{source}: arena.side_m: {cfg.arena.side_m} is too small for e-pucks")
+    chosen = cfg.placement.arrangements
+    for population in cfg.populations:
+        available = count_arrangements(experiment.placement_spec(), cfg.arena.side_m, population)
+        if chosen != "all":
+            bad = [a for a in chosen if not 0 <= a < available]
+            if bad:
+                raise ConfigError(
+                    f"{source}: placement.arrangements: {bad} not in 0..{available - 1} for "
+                    f"population {population}")
+        for arrangement in experiment.arrangements(population):
+            try:
+                place(experiment.placement_spec(), cfg.arena.side_m, radius, population,
+                      arrangement)
+            except PlacementError as exc:
+                raise ConfigError(f"{source}: populations: {population}: {exc}") from None
+    try:
+        from swarm_nav.controllers import validate_params
+        for algorithm in cfg.algorithms:
+            validate_params(experiment.controller_params(algorithm))
+    except ValueError as exc:
+        raise ConfigError(f"{source}: {exc}") from None

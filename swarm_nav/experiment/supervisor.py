@@ -1,0 +1,139 @@
+"""Child processes of the orchestrator, and the guarantee that none outlives it.
+
+- Every child starts in a session of its own, so a Ctrl-C in the terminal reaches only the
+  orchestrator, which then stops the children in order (world, robots, recorder last, so the
+  bag holds everything the others said).
+- Every child carries PR_SET_PDEATHSIG: should the orchestrator itself be killed (SIGKILL), the
+  kernel sends each child SIGTERM, which rclpy turns into a clean shutdown.
+- A process-wide registry knows every live child, so a signal handler can stop all of them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import signal
+import subprocess
+import threading
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+_PR_SET_PDEATHSIG = 1
+_libc = ctypes.CDLL(None, use_errno=True)
+
+
+def _die_with_parent() -> None:  # runs in the child between fork and exec
+    _libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+@dataclass
+class Child:
+    name: str
+    argv: list[str]
+    log_path: Path
+    popen: subprocess.Popen
+    started_wall: float
+    robot_id: int | None = None
+    role: str | None = None
+    ended_wall: float | None = None
+    stopped_by_us: bool = False
+    _log: object = field(default=None, repr=False)
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    @property
+    def returncode(self) -> int | None:
+        return self.popen.poll()
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def signal(self, sig: int) -> None:
+        if self.alive():
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self.popen.pid, sig)  # the child leads its own process group
+
+
+class Registry:
+    """Every child of this process, across trials running in parallel."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._children: list[Child] = []
+
+    def add(self, child: Child) -> None:
+        with self._lock:
+            self._children.append(child)
+
+    def remove(self, child: Child) -> None:
+        with self._lock:
+            if child in self._children:
+                self._children.remove(child)
+
+    def live(self) -> list[Child]:
+        with self._lock:
+            return [c for c in self._children if c.alive()]
+
+
+REGISTRY = Registry()
+
+
+def spawn(name: str, argv: list[str], env: dict[str, str], log_path: Path, *,
+          robot_id: int | None = None, role: str | None = None) -> Child:
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    log = open(log_path, "wb")  # noqa: SIM115 - closed when the child is reaped
+    popen = subprocess.Popen(
+        argv, env=env, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+        start_new_session=True, preexec_fn=_die_with_parent, close_fds=True,
+    )
+    child = Child(name, argv, log_path, popen, time.time(), robot_id, role, _log=log)
+    REGISTRY.add(child)
+    return child
+
+
+def reap(child: Child) -> None:
+    if child.ended_wall is None and not child.alive():
+        child.ended_wall = time.time()
+    if child._log is not None and not child.alive():
+        child._log.close()
+        child._log = None
+        REGISTRY.remove(child)
+
+
+def stop(children: Iterable[Child], timeout_s: float) -> list[Child]:
+    """SIGINT, then SIGTERM, then SIGKILL; returns the children that had to be killed."""
+    children = [c for c in children if c.alive()]
+    for c in children:
+        c.stopped_by_us = True
+        c.signal(signal.SIGINT)
+    killed: list[Child] = []
+    deadline = time.monotonic() + timeout_s
+    for sig, until in ((signal.SIGTERM, deadline), (signal.SIGKILL, deadline + 2.0)):
+        for c in children:
+            remaining = until - time.monotonic()
+            if c.alive() and remaining > 0:
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    c.popen.wait(timeout=remaining)
+        for c in children:
+            if c.alive():
+                c.signal(sig)
+                if sig == signal.SIGKILL:
+                    killed.append(c)
+    for c in children:
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            c.popen.wait(timeout=5.0)
+        reap(c)
+    return killed
+
+
+def stop_everything(timeout_s: float = 10.0) -> None:
+    """Used on Ctrl-C / SIGTERM: worlds first, then robots, recorders last."""
+    live = REGISTRY.live()
+    order = {"world": 0, "robot": 1, "recorder": 2}
+    for rank in sorted(set(order.values())):
+        stop([c for c in live if order.get(c.name.split(":")[0], 1) == rank], timeout_s)

@@ -1,0 +1,229 @@
+"""One trial as real processes: the world node, one robot node per robot and the recorder, on
+a ROS domain of its own, supervised until the referee ends the trial."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from swarm_nav.core.params import ControllerParams, WorldParams, as_dict
+from swarm_nav.core.roster import roster_to_dicts
+from swarm_nav.core.types import RobotSpec, robot_namespace
+from swarm_nav.experiment import supervisor
+from swarm_nav.experiment.domains import acquire_domain, isolated_ros_env
+
+WORLD_SECTIONS = ("arena", "robot", "medium", "proximity", "timing")
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    trial_id: str
+    algorithm: str
+    population: int
+    arrangement: int
+    repeat: int
+    seed: int
+    roster: tuple[RobotSpec, ...]
+    world: WorldParams
+    controller: ControllerParams
+    config_digest: str = ""
+
+
+@dataclass(frozen=True)
+class RuntimeOptions:
+    mode: str = "lockstep"
+    record: bool = True
+    unresponsive_timeout_s: float = 5.0
+    startup_timeout_s: float = 60.0
+    trial_wall_timeout_s: float = 900.0
+    shutdown_timeout_s: float = 10.0
+
+
+def _floats(value: Any) -> Any:
+    """Params-file values: ROS parameters are typed, so keep floats floats (2.0, not 2)."""
+    if isinstance(value, dict):
+        return {k: _floats(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_floats(v) for v in value]
+    return value
+
+
+def write_params_file(spec: TrialSpec, trial_dir: Path, options: RuntimeOptions) -> Path:
+    world = as_dict(spec.world)
+    common = {"seed": spec.seed, **{k: world[k] for k in WORLD_SECTIONS}}
+    params = {
+        "/world": {"ros__parameters": {
+            **common,
+            "roster_file": str(trial_dir / "roster.yaml"),
+            "mode": options.mode,
+            "unresponsive_timeout_s": float(options.unresponsive_timeout_s),
+            "startup_timeout_s": float(options.startup_timeout_s),
+            "expect_recorder": options.record,
+            "result_file": str(trial_dir / "world_result.json"),
+            "exit_on_finish": True,
+        }},
+        "/**/robot": {"ros__parameters": {
+            "seed": spec.seed,
+            "use_sim_time": True,
+            "control_period_s": spec.world.timing.control_period_s,
+            "controller": as_dict(spec.controller),
+            "robot": world["robot"],
+            "proximity": world["proximity"],
+        }},
+        "/recorder": {"ros__parameters": {
+            "use_sim_time": True,
+            "output_dir": str(trial_dir / "bag"),
+        }},
+    }
+    path = trial_dir / "params.yaml"
+    path.write_text(yaml.safe_dump(_floats(params), sort_keys=False))
+    (trial_dir / "roster.yaml").write_text(
+        yaml.safe_dump({"robots": roster_to_dicts(spec.roster)}, sort_keys=False))
+    return path
+
+
+def _node_argv(module: str, params: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", f"swarm_nav.nodes.{module}", "--ros-args",
+            "--params-file", str(params), *extra]
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+class TrialAborted(Exception):
+    pass
+
+
+def run_trial_processes(
+    spec: TrialSpec, trial_dir: Path, options: RuntimeOptions,
+    stop_event: threading.Event | None = None,
+) -> dict[str, Any]:
+    """Run one trial; returns the content of its trial.json (also written to trial_dir)."""
+    trial_dir.mkdir(parents=True, exist_ok=True)
+    params = write_params_file(spec, trial_dir, options)
+    logs = trial_dir / "logs"
+    robots_dir = trial_dir / "robots"
+    robots_dir.mkdir(exist_ok=True)
+    stop_event = stop_event or threading.Event()
+    lease = acquire_domain()
+    env = isolated_ros_env(lease.domain_id)
+    env["ROS_LOG_DIR"] = str(logs / "ros")  # never ~/.ros: everything stays in the run dir
+    children: list[supervisor.Child] = []
+    problems: list[str] = []
+    launch_wall = time.time()
+    world = recorder = None
+    status = "error"
+    try:
+        if options.record:
+            recorder = supervisor.spawn(
+                "recorder", _node_argv("recorder_node", params), env, logs / "recorder.log")
+            children.append(recorder)
+        for r in spec.roster:
+            ns = robot_namespace(r.robot_id)
+            argv = _node_argv(
+                "robot_node", params, "-r", f"__ns:={ns}", "-p", f"robot_id:={r.robot_id}",
+                "-p", f"role:={r.role.name}",
+                "-p", f"summary_file:={robots_dir / f'robot_{r.robot_id:02d}.json'}")
+            children.append(supervisor.spawn(
+                f"robot:{r.robot_id}", argv, env, logs / f"robot_{r.robot_id:02d}.log",
+                robot_id=r.robot_id, role=r.role.name))
+        world = supervisor.spawn("world", _node_argv("world_node", params), env,
+                                 logs / "world.log")
+        children.append(world)
+        deadline = time.monotonic() + options.trial_wall_timeout_s
+        reported: set[str] = set()
+        while world.alive():
+            if stop_event.is_set():
+                raise TrialAborted("interrupted")
+            if time.monotonic() > deadline:
+                raise TrialAborted(f"wall-clock limit {options.trial_wall_timeout_s:g} s")
+            for c in children:
+                if c is not world and not c.alive() and c.name not in reported:
+                    reported.add(c.name)
+                    supervisor.reap(c)
+                    problems.append(f"{c.name} (pid {c.pid}) exited with code {c.returncode} "
+                                    f"during the trial")
+            time.sleep(0.05)
+        status = "finished" if world.returncode == 0 else "error"
+        if world.returncode != 0:
+            problems.append(f"world exited with code {world.returncode}")
+    except TrialAborted as exc:
+        problems.append(f"aborted: {exc}")
+        status = "aborted"
+    finally:
+        # World first, then robots, the recorder last so the bag gets everything.
+        robots = [c for c in children if c.name.startswith("robot:")]
+        for group in ([world] if world else [], robots, [recorder] if recorder else []):
+            for killed in supervisor.stop(group, options.shutdown_timeout_s):
+                problems.append(f"{killed.name} (pid {killed.pid}) had to be killed")
+        lease.release()
+    return _write_result(spec, trial_dir, options, children, problems, status, launch_wall)
+
+
+def _write_result(spec, trial_dir, options, children, problems, status, launch_wall) -> dict:
+    world_result = _read_json(trial_dir / "world_result.json") or {}
+    ended = time.time()
+    robots = []
+    dropped_total = 0
+    for c in children:
+        if c.robot_id is None:
+            continue
+        summary = _read_json(trial_dir / "robots" / f"robot_{c.robot_id:02d}.json") or {}
+        drops = summary.get("dropped_messages", {"total": None, "by_reason": {}})
+        dropped_total += drops.get("total") or 0
+        robots.append({
+            "id": c.robot_id, "role": c.role, "pid": c.pid, "exit_code": c.returncode,
+            "exited_early": (not c.stopped_by_us) and c.returncode is not None,
+            "ticks": summary.get("ticks"), "dropped_messages": drops,
+        })
+    outcome = world_result.get("outcome", "error") if status == "finished" else "error"
+    first_tick = world_result.get("first_tick_unix_s")
+    sim_s = world_result.get("sim_time_s")
+    wall_run = world_result.get("wall_run_s")
+    result = {
+        "trial_id": spec.trial_id,
+        "config_digest": spec.config_digest,
+        "algorithm": spec.algorithm,
+        "population": spec.population,
+        "arrangement": spec.arrangement,
+        "repeat": spec.repeat,
+        "seed": spec.seed,
+        "outcome": outcome,
+        "time_to_target_s": sim_s if outcome == "reached" else None,
+        "sim_duration_s": sim_s,
+        "ticks": world_result.get("ticks"),
+        "wall_duration_s": ended - launch_wall,
+        "wall_run_s": wall_run,
+        "startup_s": (first_tick - launch_wall) if first_tick else None,
+        "real_time_factor": (sim_s / wall_run) if sim_s and wall_run else None,
+        "mode": options.mode,
+        "recorded": options.record,
+        "bag": str(trial_dir / "bag") if options.record else None,
+        "roster": roster_to_dicts(spec.roster),
+        "robots": robots,
+        "processes": [{"name": c.name, "pid": c.pid, "exit_code": c.returncode}
+                      for c in children],
+        "events": world_result.get("events", []),
+        "unresponsive": world_result.get("unresponsive", []),
+        "dropped_messages": {
+            "world": world_result.get("dropped_messages", {"total": 0, "by_reason": {}}),
+            "robots_total": dropped_total,
+        },
+        "problems": problems,
+    }
+    tmp = trial_dir / "trial.json.tmp"
+    tmp.write_text(json.dumps(result, indent=2))
+    os.replace(tmp, trial_dir / "trial.json")
+    return result
