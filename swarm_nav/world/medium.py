@@ -1,0 +1,202 @@
+"""The IR range-and-bearing medium: who hears whom in one tick, and what their boards measure.
+
+A transmission reaches every other robot whose centre is within ir_range_m of the sender's,
+unless (with occlusion on) a third robot's disc cuts the line between the two centres. Each
+delivery's measured range and bearing carry Gaussian noise and the delivery may be lost.
+
+Randomness: when any noise or loss is configured, every call draws, in this order, one uniform
+(loss) and three standard normals (additive range, relative range, bearing) per candidate
+delivery, candidates ordered by (receiver id, sender id). The draws depend only on which pairs
+are in range with line of sight, never on the values of other parameters, so two settings
+that differ in one noise level see the same random numbers elsewhere. The ideal setting draws
+nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from swarm_nav.core.params import MediumParams
+from swarm_nav.core.types import Link, NavPayload, Reception
+from swarm_nav.world.geometry import Geometry
+
+_TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(angle: np.ndarray) -> np.ndarray:
+    """Angles wrapped to (-pi, pi]."""
+    wrapped = math.pi - np.mod(math.pi - np.asarray(angle, dtype=np.float64), _TWO_PI)
+    # np.mod may round a tiny negative remainder up to 2 pi, which would give -pi.
+    return np.where(wrapped <= -math.pi, math.pi, wrapped)
+
+
+@dataclass(frozen=True, slots=True)
+class Delivery:
+    """What the medium delivered in one tick."""
+
+    receptions: dict[int, tuple[Reception, ...]]  # receiver id -> receptions by sender id
+    links: tuple[Link, ...]  # sorted by (sender id, receiver id)
+
+
+EMPTY_DELIVERY = Delivery({}, ())
+
+
+class IrMedium:
+    """Range-and-bearing broadcast between equal discs of `radius_m` (the occluders)."""
+
+    def __init__(self, params: MediumParams, radius_m: float) -> None:
+        if not 0.0 <= params.packet_loss <= 1.0:
+            raise ValueError(f"packet_loss must be in [0, 1], got {params.packet_loss}")
+        if params.max_receptions_per_tick < 0:
+            raise ValueError("max_receptions_per_tick must be >= 0 (0 = unlimited)")
+        self._params = params
+        self._radius = float(radius_m)
+        self._noisy = (
+            params.range_noise_std_m > 0.0
+            or params.range_noise_rel > 0.0
+            or params.bearing_noise_std_rad > 0.0
+            or params.packet_loss > 0.0
+        )
+
+    @property
+    def params(self) -> MediumParams:
+        return self._params
+
+    def deliver(
+        self,
+        geometry: Geometry,
+        robot_ids: Sequence[int],
+        payloads: Sequence[NavPayload | None],
+        can_receive: np.ndarray,
+        rng: np.random.Generator | None = None,
+    ) -> Delivery:
+        """Deliver one tick of transmissions.
+
+        geometry: every body in the arena (every body occludes), rows matching robot_ids,
+        which ascend. payloads: per row, what it sends, or None when silent; a payload whose
+        `emitting` is False is not sent. can_receive: (N,) bool. rng is required when the
+        params configure noise or loss.
+        """
+        n = len(robot_ids)
+        sending = np.array([p is not None and p.emitting for p in payloads], dtype=bool)
+        if n < 2 or not sending.any():
+            return EMPTY_DELIVERY
+        params = self._params
+        # Row = receiver, column = sender.
+        candidate = geometry.dist2 <= params.ir_range_m * params.ir_range_m
+        candidate &= sending[None, :]
+        candidate &= np.asarray(can_receive, dtype=bool)[:, None]
+        np.fill_diagonal(candidate, False)
+        recv, send = np.nonzero(candidate)  # row-major: by receiver, then by sender
+        if recv.size == 0:
+            return EMPTY_DELIVERY
+        seg = geometry.offsets[recv, send]  # receiver -> sender
+        seg2 = geometry.dist2[recv, send]
+        if params.occlusion and n > 2:
+            keep = ~self._occluded(geometry, recv, send, seg, seg2)
+            recv, send, seg, seg2 = recv[keep], send[keep], seg[keep], seg2[keep]
+            if recv.size == 0:
+                return EMPTY_DELIVERY
+        true_range = np.sqrt(seg2)
+        # The sender's direction in the receiver's frame: rotate by the receiver's -heading.
+        bearing = np.angle(seg * np.conj(geometry.headings[recv]))
+        measured_range = true_range
+        if self._noisy:
+            if rng is None:
+                raise ValueError("the medium has noise or loss configured but no rng was given")
+            count = recv.size
+            lost_draw = rng.random(count)
+            normals = rng.standard_normal((3, count))
+            measured_range = (
+                true_range
+                + params.range_noise_std_m * normals[0]
+                + params.range_noise_rel * true_range * normals[1]
+            )
+            np.maximum(measured_range, 0.0, out=measured_range)
+            bearing = bearing + params.bearing_noise_std_rad * normals[2]
+            keep = lost_draw >= params.packet_loss
+            recv, send = recv[keep], send[keep]
+            true_range, measured_range, bearing = (
+                true_range[keep],
+                measured_range[keep],
+                bearing[keep],
+            )
+        if params.max_receptions_per_tick > 0 and recv.size > params.max_receptions_per_tick:
+            keep = self._nearest_per_receiver(recv, send, true_range)
+            recv, send = recv[keep], send[keep]
+            measured_range, bearing = measured_range[keep], bearing[keep]
+        return self._package(robot_ids, payloads, recv, send, measured_range, wrap_angle(bearing))
+
+    def _occluded(
+        self,
+        geometry: Geometry,
+        recv: np.ndarray,
+        send: np.ndarray,
+        seg: np.ndarray,
+        seg2: np.ndarray,
+    ) -> np.ndarray:
+        # A third disc blocks the line of sight when its centre lies closer than one radius to
+        # the segment between the two centres (closest point of the segment, so a disc beside
+        # an endpoint but not between the two robots does not count). Only bodies within
+        # range + radius of the receiver can touch the segment: test those (pair, body)
+        # triplets only, which keeps large swarms from paying pairs x bodies.
+        reach = self._params.ir_range_m + self._radius
+        nearby = geometry.dist2[recv] < reach * reach  # (P, N)
+        pairs = np.arange(recv.size)
+        nearby[pairs, recv] = False
+        nearby[pairs, send] = False
+        pair_idx, body_idx = np.nonzero(nearby)
+        blocked = np.zeros(recv.size, dtype=bool)
+        if pair_idx.size == 0:
+            return blocked
+        rel = geometry.offsets[recv[pair_idx], body_idx]  # the body seen from the receiver
+        line = seg[pair_idx]
+        u = (rel * np.conj(line)).real / seg2[pair_idx]
+        np.clip(u, 0.0, 1.0, out=u)
+        gap = rel - u * line
+        hit = gap.real * gap.real + gap.imag * gap.imag < self._radius * self._radius
+        blocked[pair_idx[hit]] = True
+        return blocked
+
+    def _nearest_per_receiver(
+        self, recv: np.ndarray, send: np.ndarray, true_range: np.ndarray
+    ) -> np.ndarray:
+        # The board decodes the strongest signals, i.e. the nearest senders; ties go to the
+        # lower sender id so the choice never depends on float noise in the sort.
+        limit = self._params.max_receptions_per_tick
+        order = np.lexsort((send, true_range, recv))
+        grouped = recv[order]
+        group_start = np.r_[0, np.flatnonzero(grouped[1:] != grouped[:-1]) + 1]
+        sizes = np.diff(np.r_[group_start, grouped.size])
+        rank = np.arange(grouped.size) - np.repeat(group_start, sizes)
+        keep = np.zeros(recv.size, dtype=bool)
+        keep[order[rank < limit]] = True
+        return keep
+
+    @staticmethod
+    def _package(
+        robot_ids: Sequence[int],
+        payloads: Sequence[NavPayload | None],
+        recv: np.ndarray,
+        send: np.ndarray,
+        measured_range: np.ndarray,
+        bearing: np.ndarray,
+    ) -> Delivery:
+        recv_rows = recv.tolist()
+        send_rows = send.tolist()
+        receptions: dict[int, list[Reception]] = {}
+        for r, s, range_m, bearing_rad in zip(
+            recv_rows, send_rows, measured_range.tolist(), bearing.tolist(), strict=True
+        ):
+            receptions.setdefault(robot_ids[r], []).append(
+                Reception(payloads[s], range_m, bearing_rad)
+            )
+        links = tuple(
+            Link(robot_ids[send_rows[k]], robot_ids[recv_rows[k]])
+            for k in np.lexsort((recv, send)).tolist()
+        )
+        return Delivery({k: tuple(v) for k, v in receptions.items()}, links)

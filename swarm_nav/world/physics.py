@@ -1,0 +1,261 @@
+"""Rigid-body model of the arena: e-puck discs with a differential drive inside four walls.
+
+This is the only module of swarm_nav that imports pymunk. The rest of the world sees numpy
+arrays indexed like the roster it was built from.
+
+The drive follows pymunk's "tank" pattern. Each robot is a dynamic disc tied to a kinematic,
+shapeless control body by a PivotJoint (linear velocity) and a GearJoint (angular velocity)
+whose max_bias is 0: the joints only ever servo velocity, never pull toward a position, and
+their max_force caps the force the motors can exert. Contacts are solved with the joints, so
+a robot driven into a wall or another robot stalls against it instead of passing through, and
+a robot pushed harder than its motors resist gets shoved, as wheels on a floor would.
+
+The commanded twist is constant over a control period, so the ideal path of the robot's
+centre is an arc about its instantaneous centre of rotation (ICR). Rather than updating the
+control bodies at every substep from Python, each tick the control body spins at the commanded
+rate and the pivot's anchor on it sits at the robot's offset from the ICR: the anchor then
+moves along the arc by itself and pymunk tracks it with no per-substep Python. The anchor's
+phase and length (sinc-scaled) make each substep move the robot along the chord of its arc, so
+the substep endpoints lie on the arc exactly. pymunk integrates positions before it solves
+velocities, so a new command acts one substep (10 ms by default) late, like a motor latency.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pymunk
+
+try:  # pymunk >= 7.4: read all bodies in one C call instead of four Python accesses each
+    from pymunk import batch as _batch
+
+    _HAVE_BATCH = hasattr(_batch, "get_body_layout")
+except ImportError:  # pragma: no cover - older pymunk
+    _HAVE_BATCH = False
+
+from swarm_nav.core.params import ArenaParams, RobotPhysicsParams, TimingParams
+
+# Below this rate (rad/s) the ICR is effectively at infinity; drive straight instead so the
+# anchor offset v/w cannot blow up.
+_STRAIGHT_BELOW_RADPS = 1e-9
+
+# Contact tuning. pymunk's default slop (0.1) assumes pixels; in metres that would let discs
+# sink 10 cm into each other. Half a millimetre keeps contacts stable and overlaps invisible.
+_COLLISION_SLOP_M = 0.0005
+# Fraction of an overlap left uncorrected after one second (pymunk's default is about 0.002);
+# a faster correction keeps robots that shove each other within the 2 mm tolerance.
+_COLLISION_BIAS = 1e-4
+# Solver passes per substep. A row of nine robots pushing one another into a wall at full
+# force overlaps by 1.7 mm with pymunk's default 10 passes and 1.2 mm with 15; each extra pass
+# costs about 0.15 us per substep at 12 robots.
+_SOLVER_ITERATIONS = 15
+
+# The property setters themselves: pymunk objects route attribute writes through a Python
+# __setattr__ hook that doubles their cost, and the drive writes four per robot per tick.
+_set_angle = pymunk.Body.angle.fset
+_set_angular_velocity = pymunk.Body.angular_velocity.fset
+_set_velocity = pymunk.Body.velocity.fset
+_set_anchor_a = pymunk.PivotJoint.anchor_a.fset
+
+
+class ArenaPhysics:
+    """pymunk space with the walls and one disc per robot, advanced one control tick at a time.
+
+    `fixed[i]` makes robot i a static body (the T-robot): it never moves, whatever pushes it.
+    """
+
+    if _HAVE_BATCH:
+        _BATCH_FIELDS = (
+            _batch.BodyFields.POSITION
+            | _batch.BodyFields.ANGLE
+            | _batch.BodyFields.VELOCITY
+            | _batch.BodyFields.ANGULAR_VELOCITY
+        )
+
+    def __init__(
+        self,
+        arena: ArenaParams,
+        robot: RobotPhysicsParams,
+        timing: TimingParams,
+        poses: np.ndarray,
+        fixed: Sequence[bool],
+    ) -> None:
+        poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+        if len(fixed) != len(poses):
+            raise ValueError("fixed must have one flag per pose")
+        self._count = len(poses)
+        self._substeps = int(timing.physics_substeps)
+        if self._substeps < 1:
+            raise ValueError("physics_substeps must be >= 1")
+        self._dt = timing.control_period_s / self._substeps
+        self._space = pymunk.Space()
+        self._space.gravity = (0.0, 0.0)
+        self._space.collision_slop = _COLLISION_SLOP_M
+        self._space.collision_bias = _COLLISION_BIAS
+        self._space.iterations = _SOLVER_ITERATIONS
+        self._add_walls(arena, robot.friction)
+
+        moment = pymunk.moment_for_circle(robot.mass_kg, 0.0, robot.radius_m)
+        self._bodies: list[pymunk.Body] = []
+        self._moving: list[int] = []
+        self._controls: list[pymunk.Body] = []
+        self._pivots: list[pymunk.PivotJoint] = []
+        for i, (x, y, theta) in enumerate(poses.tolist()):
+            if fixed[i]:
+                body = pymunk.Body(body_type=pymunk.Body.STATIC)
+            else:
+                body = pymunk.Body(robot.mass_kg, moment)
+            body.position = (x, y)
+            body.angle = theta
+            disc = pymunk.Circle(body, robot.radius_m)
+            disc.friction = robot.friction
+            disc.elasticity = 0.0
+            self._space.add(body, disc)
+            self._bodies.append(body)
+            if fixed[i]:
+                continue
+            control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            control.position = (x, y)
+            pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
+            pivot.max_bias = 0.0
+            pivot.max_force = robot.max_drive_force_n
+            gear = pymunk.GearJoint(control, body, 0.0, 1.0)
+            gear.max_bias = 0.0
+            gear.max_force = robot.max_drive_torque_nm
+            self._space.add(control, pivot, gear)
+            self._moving.append(i)
+            self._controls.append(control)
+            self._pivots.append(pivot)
+        self._moving_index = np.asarray(self._moving, dtype=np.intp)
+        self._pose = poses.copy()
+        self._velocity = np.zeros((self._count, 3))
+        self._batch_columns: np.ndarray | None = None
+        self.use_batch_reads(_HAVE_BATCH)
+        self._read_state()
+
+    def use_batch_reads(self, enabled: bool) -> None:
+        """Read body state through pymunk.batch (when available) or body by body; both give
+        the same numbers, the batch path is about four times faster."""
+        if not (enabled and _HAVE_BATCH) or not self._moving:
+            self._batch_columns = None
+            return
+        self._batch_buffer = _batch.Buffer()
+        _batch.get_space_bodies(self._space, _batch.BodyFields.BODY_ID, self._batch_buffer)
+        order = memoryview(self._batch_buffer.int_buf()).cast("P").tolist()
+        record = {body_id: k for k, body_id in enumerate(order)}
+        fields = self._BATCH_FIELDS
+        layout = _batch.get_body_layout(fields)
+        stride = layout.float_stride
+        pos = layout[_batch.BodyFields.POSITION][0]
+        vel = layout[_batch.BodyFields.VELOCITY][0]
+        offsets = np.array(
+            [
+                pos,
+                pos + 1,
+                layout[_batch.BodyFields.ANGLE][0],
+                vel,
+                vel + 1,
+                layout[_batch.BodyFields.ANGULAR_VELOCITY][0],
+            ],
+            dtype=np.intp,
+        )
+        rows = np.array([record[self._bodies[i].id] for i in self._moving], dtype=np.intp)
+        # Flat indices into the float buffer: one row of six values per moving robot.
+        self._batch_columns = rows[:, None] * stride + offsets[None, :]
+
+    def _add_walls(self, arena: ArenaParams, friction: float) -> None:
+        # Thick segments whose inner faces lie exactly on the arena border; the rounded caps
+        # overlap at the corners, so the enclosure has no gap.
+        half = 0.5 * arena.side_m
+        radius = 0.5 * arena.wall_thickness_m
+        c = half + radius
+        corners = [(-c, -c), (c, -c), (c, c), (-c, c)]
+        static = self._space.static_body
+        for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+            wall = pymunk.Segment(static, a, b, radius)
+            wall.friction = friction
+            wall.elasticity = 0.0
+            self._space.add(wall)
+
+    @property
+    def count(self) -> int:
+        return self._count
+
+    def drive(self, linear_mps: np.ndarray, angular_radps: np.ndarray) -> None:
+        """Set every robot's twist (body frame) for the next tick; entries of fixed robots are
+        ignored. The values must already respect the wheel limits (see kinematics.clamp_twist).
+        """
+        idx = self._moving_index
+        if idx.size == 0:
+            return
+        v = np.asarray(linear_mps, dtype=np.float64)[idx]
+        w = np.asarray(angular_radps, dtype=np.float64)[idx]
+        dt = self._dt
+        # pymunk integrates positions before it solves velocities, so the first substep of a
+        # tick still moves the robot with the velocity solved last; the new twist takes over
+        # from the heading that substep leaves.
+        heading = self._pose[idx, 2] + self._velocity[idx, 2] * dt
+        cos_h = np.cos(heading)
+        sin_h = np.sin(heading)
+        half_step = (0.5 * dt) * w
+        turning = np.abs(w) > _STRAIGHT_BELOW_RADPS
+        # ICR offset v/w shortened by the chord factor sin(h)/h of a substep's half-angle h,
+        # so a substep's straight move spans exactly its arc; w^2 = inf leaves straight
+        # drivers with no offset.
+        radius = (2.0 * v * np.sin(half_step)) / (np.where(turning, w * w, np.inf) * dt)
+        straight = np.where(turning, 0.0, v)
+        # The control body turns by w*dt before each solve; starting it half a substep behind
+        # makes the solved velocity point along the chord of the substep it is applied over.
+        rows = np.stack(
+            (-half_step, w, straight * cos_h, straight * sin_h, radius * sin_h, -radius * cos_h),
+            axis=1,
+        ).tolist()
+        for control, pivot, (lead, rate, vel_x, vel_y, anchor_x, anchor_y) in zip(
+            self._controls, self._pivots, rows, strict=True
+        ):
+            _set_angle(control, lead)
+            _set_angular_velocity(control, rate)
+            _set_velocity(control, (vel_x, vel_y))
+            _set_anchor_a(pivot, (anchor_x, anchor_y))
+
+    def advance(self) -> None:
+        """One control period in fixed substeps."""
+        step = self._space.step
+        dt = self._dt
+        for _ in range(self._substeps):
+            step(dt)
+        self._read_state()
+
+    def _read_state(self) -> None:
+        if self._batch_columns is not None:
+            buffer = self._batch_buffer
+            buffer.clear()
+            _batch.get_space_bodies(self._space, self._BATCH_FIELDS, buffer)
+            values = np.frombuffer(buffer.float_buf(), dtype=np.float64).take(self._batch_columns)
+            self._pose[self._moving_index] = values[:, :3]
+            self._velocity[self._moving_index] = values[:, 3:]
+            return
+        pose = self._pose
+        vel = self._velocity
+        bodies = self._bodies
+        for i in self._moving:
+            body = bodies[i]
+            p = body.position
+            v = body.velocity
+            pose[i, 0] = p.x
+            pose[i, 1] = p.y
+            pose[i, 2] = body.angle
+            vel[i, 0] = v.x
+            vel[i, 1] = v.y
+            vel[i, 2] = body.angular_velocity
+
+    @property
+    def poses(self) -> np.ndarray:
+        """(N, 3) x, y, unwrapped heading; a view that the next advance() overwrites."""
+        return self._pose
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """(N, 3) world-frame vx, vy and angular rate; a view that advance() overwrites."""
+        return self._velocity

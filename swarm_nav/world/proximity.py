@@ -1,0 +1,95 @@
+"""The e-puck's 8 IR proximity sensors as rays, for all robots in one numpy batch.
+
+Each ray starts on the robot's body surface and points along the sensor's direction; it reads
+the distance to the nearest wall or other robot disc, or range_m when nothing is that close.
+Casting the rays through pymunk (one segment query each) costs about 12 us of Python per ray;
+the closed-form intersections below cost a few numpy calls for the whole swarm.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from swarm_nav.core.params import ProximityParams
+from swarm_nav.world.geometry import Geometry
+
+
+class ProximitySensors:
+    """Ray caster for a square arena centred at the origin and equal discs of `radius_m`."""
+
+    def __init__(self, params: ProximityParams, arena_side_m: float, radius_m: float) -> None:
+        self._range = float(params.range_m)
+        self._noise_std = float(params.noise_std_m)
+        self._half = 0.5 * float(arena_side_m)
+        self._radius = float(radius_m)
+        angles = np.radians(np.asarray(params.angles_deg, dtype=np.float64))
+        self._angles = angles
+        self._sensor_dirs = np.exp(1j * angles)[None, :]
+        # Beyond this centre distance a disc is out of reach of every ray of the other robot.
+        self._reach = self._range + 2.0 * self._radius
+
+    @property
+    def range_m(self) -> float:
+        return self._range
+
+    @property
+    def sensor_count(self) -> int:
+        return int(self._angles.size)
+
+    def read(self, geometry: Geometry, rng: np.random.Generator | None = None) -> np.ndarray:
+        """(N, K) readings in metres, K = len(angles_deg), rows in the geometry's order.
+
+        With noise_std_m > 0 and an rng, every ray that sees something gets Gaussian noise,
+        clipped to [0, range_m]; a clear ray keeps reading exactly range_m, because controllers
+        take range_m to mean "nothing there" and noise on an empty view would fake obstacles.
+        The rng draws one (N, K) block per call whatever the geometry, to keep streams aligned.
+        """
+        directions = geometry.headings[:, None] * self._sensor_dirs
+        reading = self._walls(geometry.positions, directions)
+        if geometry.count > 1:
+            self._discs(geometry, directions, reading)
+        np.minimum(reading, self._range, out=reading)
+        if self._noise_std > 0.0 and rng is not None:
+            noise = rng.standard_normal(reading.shape) * self._noise_std
+            hit = reading < self._range
+            reading = np.where(hit, np.clip(reading + noise, 0.0, self._range), reading)
+        return reading
+
+    def _walls(self, positions: np.ndarray, directions: np.ndarray) -> np.ndarray:
+        # Inside a convex box the first wall hit is the nearer of the two faces the ray heads
+        # for: t = (half - o * sign(d)) / |d| along each axis, o the ray's surface origin. A
+        # ray parallel to an axis divides a positive number by zero there: +inf, never hit.
+        origins = positions[:, None] + self._radius * directions
+        dx = directions.real
+        dy = directions.imag
+        with np.errstate(divide="ignore"):
+            tx = (self._half - origins.real * np.sign(dx)) / np.abs(dx)
+            ty = (self._half - origins.imag * np.sign(dy)) / np.abs(dy)
+        t = np.minimum(tx, ty)
+        # A surface origin already beyond a wall (a body pressed into it) reads zero.
+        return np.maximum(t, 0.0, out=t)
+
+    def _discs(self, geometry: Geometry, directions: np.ndarray, reading: np.ndarray) -> None:
+        near = geometry.dist2 < self._reach * self._reach
+        np.fill_diagonal(near, False)
+        i_idx, j_idx = np.nonzero(near)
+        if i_idx.size == 0:
+            return
+        # Disc j seen along ray (i, k): rotating the centre offset p_j - p_i into the ray's
+        # frame (multiply by conj(d)) gives its distance along the ray (real part) and its
+        # distance from the ray's line (imaginary part). The ray starts on robot i's surface,
+        # so the near intersection is at  along - r - sqrt(r^2 - across^2).
+        r = self._radius
+        local = geometry.offsets[i_idx, j_idx][:, None] * np.conj(directions[i_idx])
+        along = local.real
+        across = local.imag
+        half_chord2 = (r * r) - across * across
+        hit = half_chord2 >= 0.0
+        half_chord = np.sqrt(np.where(hit, half_chord2, 0.0))
+        # Behind the ray when even the far intersection is; an overlapping disc reads zero.
+        hit &= along - r + half_chord > 0.0
+        t = np.where(hit, np.maximum(along - r - half_chord, 0.0), np.inf)
+        # np.nonzero lists pairs grouped by i, so one reduceat gives each robot's nearest disc.
+        starts = np.flatnonzero(np.r_[True, i_idx[1:] != i_idx[:-1]])
+        rows = i_idx[starts]
+        reading[rows] = np.minimum(reading[rows], np.minimum.reduceat(t, starts, axis=0))
