@@ -55,7 +55,7 @@ def test_only_one_world_module_imports_pymunk() -> None:
         for p in sorted(PACKAGE.rglob("*.py"))
         if any(m.split(".")[0] == "pymunk" for m in imported_modules(p))
     ]
-    assert len(users) <= 1, f"pymunk imported by {users}"
+    assert len(users) == 1, f"pymunk imported by {users}"
     assert all(p.parts[0] == "world" for p in users), users
 
 
