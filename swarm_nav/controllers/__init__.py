@@ -1,1 +1,104 @@
-"""swarm_nav.controllers"""
+"""swarm_nav.controllers: the pure robot algorithms (T, D and F for each algorithm).
+
+`make_controller` is the one entry point the ROS robot node and the in-process runner use.
+docs/algorithms.md explains every rule and parameter.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Any, Protocol
+
+import numpy as np
+
+from swarm_nav.core.params import (
+    ControllerParams,
+    ProximityParams,
+    RobotPhysicsParams,
+    is_finite_number,
+)
+from swarm_nav.core.types import ControlOutput, Role, SensorFrame
+
+from .robots import ForagerController, SeekerController, TargetController
+
+# The allowed algorithms are declared once, on the parameter itself.
+ALGORITHMS: tuple[str, ...] = tuple(
+    next(f for f in dataclasses.fields(ControllerParams) if f.name == "algorithm").metadata[
+        "choices"
+    ]
+)
+
+__all__ = [
+    "ALGORITHMS",
+    "Controller",
+    "ForagerController",
+    "SeekerController",
+    "TargetController",
+    "make_controller",
+    "validate_params",
+]
+
+
+class Controller(Protocol):
+    robot_id: int
+    role: Role
+
+    def step(self, frame: SensorFrame, dt_s: float) -> ControlOutput:
+        """One control tick: the command to drive during it and the payload to transmit."""
+        ...
+
+    def state(self) -> dict[str, Any]:
+        """Small introspection dict for logs: mode, relay status, cardinality (None when
+        unknown), freshness, distance_m, plus role-specific keys."""
+        ...
+
+
+def validate_params(params: ControllerParams) -> None:
+    """Raise ValueError naming the first bad field and what it allows.
+
+    The bounds are the fields' metadata in core/params.py, the same the experiment config uses.
+    """
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        meta = f.metadata
+        key = f"controller.{f.name}"
+        if "choices" in meta:
+            if value not in meta["choices"]:
+                raise ValueError(f"{key}: {value!r} is not one of {', '.join(meta['choices'])}")
+            continue
+        if isinstance(f.default, bool):
+            if not isinstance(value, bool):
+                raise ValueError(f"{key}: {value!r} must be true or false")
+            continue
+        if isinstance(f.default, int) and (not isinstance(value, int) or isinstance(value, bool)):
+            raise ValueError(f"{key}: {value!r} must be an integer")
+        if not is_finite_number(value):
+            raise ValueError(f"{key}: {value!r} must be a finite number")
+        for bound, ok, words in (
+            ("gt", lambda v, b: v > b, "greater than"),
+            ("ge", lambda v, b: v >= b, "at least"),
+            ("le", lambda v, b: v <= b, "at most"),
+        ):
+            if bound in meta and not ok(value, meta[bound]):
+                raise ValueError(f"{key}: {value!r} must be {words} {meta[bound]}")
+
+
+def make_controller(
+    robot_id: int,
+    role: Role,
+    params: ControllerParams,
+    rng: np.random.Generator,
+    limits: RobotPhysicsParams,
+    proximity_angles_deg: Sequence[float] = ProximityParams().angles_deg,
+) -> Controller:
+    """The controller of one robot. `rng` must be that robot's own stream
+    (swarm_nav.core.seeding.robot_rng(trial_seed, robot_id)); proximity_angles_deg the sensor
+    layout the world (or driver) reports proximity_m in."""
+    validate_params(params)
+    role = Role.parse(role)
+    if role == Role.T:
+        return TargetController(robot_id)
+    if role == Role.F:
+        return ForagerController(robot_id, params, rng, limits, proximity_angles_deg)
+    return SeekerController(robot_id, params, rng, limits, proximity_angles_deg)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
 
@@ -84,31 +84,79 @@ class WorldParams:
 
 @dataclass(frozen=True, slots=True)
 class ControllerParams:
-    """Behaviour of every robot. See docs/algorithms.md for each choice and its reason."""
+    """Behaviour of every robot. See docs/algorithms.md for each choice and its reason.
 
-    algorithm: str = "cardinality"  # random_walk | can | cardinality
-    cruise_speed_mps: float = 0.10  # forward speed while walking or navigating
+    Field metadata: `doc` (ROS parameter description), `choices` / `gt` / `ge` / `le` (what the
+    experiment config and swarm_nav.controllers.validate_params accept).
+    """
+
+    algorithm: str = field(default="cardinality", metadata={
+        "choices": ("random_walk", "can", "cardinality"),
+        "doc": "navigation algorithm: random_walk (D ignores messages), can, cardinality"})
+    # 78 % of the e-puck's top wheel speed (0.129 m/s): leaves headroom for steering while driving
+    # so a gentle correction does not force the wheel limit to cut the forward speed.
+    cruise_speed_mps: float = field(default=0.10, metadata={
+        "gt": 0.0, "doc": "forward speed while walking or navigating (m/s)"})
     # Random walk: a straight run of exponentially distributed length, then a turn to a
-    # uniformly random heading (Ducatelle's reimplementations).
-    walk_mean_run_s: float = 5.0
-    turn_speed_radps: float = 2.5
-    # Obstacle avoidance: turn away when a proximity ray sees something nearer than this.
-    avoid_distance_m: float = 0.03
-    # Freshness: a message is "comparably fresh" when its freshness is within this many T
-    # broadcasts of the freshest one heard (T broadcasts once per tick).
-    freshness_window: int = 10
-    # A relay that hears nothing fresh re-transmits its last message for at most this long, then
-    # goes silent (stale information must not circulate forever).
-    relay_hold_s: float = 30.0
-    # Cardinality corrective move: head back to the stored bearing for up to this long...
-    corrective_max_s: float = 3.0
-    # ...and after this many consecutive corrective moves that did not recover the lower
-    # neighbour, give it up (the F-robot forgets its cardinality and forages again).
-    corrective_max_attempts: int = 3
-    # D: steering gain toward the chosen sender's bearing (rad/s per rad).
-    heading_gain: float = 3.0
-    # D transmits? The paper does not say it does; a silent D cannot perturb the chain.
-    d_transmits: bool = False
+    # uniformly random heading (Ducatelle's reimplementations). A mean run of 5 s is 0.5 m at
+    # cruise speed: longer than the IR range, so a forager carries information across
+    # neighbourhoods instead of dithering in one, yet it turns several times per arena crossing.
+    walk_mean_run_s: float = field(default=5.0, metadata={
+        "gt": 0.0, "doc": "random walk: mean duration of a straight run (s, exponential)"})
+    # Half the top yaw rate (4.86 rad/s): the largest turn (pi) takes 1.3 s, in place.
+    turn_speed_radps: float = field(default=2.5, metadata={
+        "gt": 0.0, "doc": "turn rate of random-walk turns and obstacle avoidance (rad/s)"})
+    # Obstacle avoidance: turn away when a front or side proximity ray sees something nearer than
+    # this. Below the 4 cm useful range (where readings are noisiest), above contact.
+    avoid_distance_m: float = field(default=0.03, metadata={
+        "ge": 0.0, "doc": "a front or side proximity reading below this triggers avoidance (m)"})
+    # "Comparable freshness": a message is comparably fresh when its freshness is at most this
+    # many T broadcasts older than the freshest information the robot knows. T broadcasts once
+    # per tick and each relay hop lags one tick, so 10 covers every live path across the arena
+    # (a 2.8 m diagonal is at most 8 hops of 0.4 m) while rejecting anything over 1 s old.
+    # 0 gives the strict reading: only the very freshest counts.
+    freshness_window: int = field(default=10, metadata={
+        "ge": 0, "doc": "T broadcasts a message may lag the freshest known and still count"})
+    # A relay that hears nothing fresher re-transmits its last message while the message is
+    # younger than this, then goes silent (stale information must not circulate forever). A
+    # forager random-walking at cruise speed drifts about 0.75 m rms in 10 s, two IR ranges:
+    # beyond that the relayed distance says little about where T is.
+    relay_hold_s: float = field(default=10.0, metadata={
+        "ge": 0.0, "doc": "re-transmit a message without fresher news for at most this long (s)"})
+    # Cardinality corrective move: steer back toward the stored position of the lower-cardinality
+    # neighbour for at most this long. Turning round takes about 1 s, then 3 s of driving covers
+    # 0.3 m, enough to re-enter the IR range of a neighbour that was lost at its edge.
+    corrective_max_s: float = field(default=4.0, metadata={
+        "ge": 0.0, "doc": "longest cardinality corrective move (s); 0 disables it"})
+    # ...or until the dead-reckoned stored position is this close: the neighbour is not there.
+    # Either way the move ends without the neighbour, the forager gives it up (forgets the stored
+    # cardinality and re-anchors to the best it hears) and forages on.
+    corrective_arrive_m: float = field(default=0.05, metadata={
+        "ge": 0.0, "doc": "a corrective move gives up this close to the stored position (m)"})
+    # Steering toward a bearing (rad/s per rad of error). 3.0 x 0.1 s control period = 0.3: the
+    # heading error shrinks 30 % a tick without discrete-time overshoot; errors above 1.6 rad
+    # saturate the yaw-rate limit, so large turns run at full rate.
+    heading_gain: float = field(default=3.0, metadata={
+        "gt": 0.0, "doc": "steering gain toward a bearing (rad/s per rad)"})
+    # D keeps steering toward the dead-reckoned position of its last chosen sender for this long
+    # when it hears nothing usable: one lost packet or a robot passing through the line of sight
+    # must not throw D back into a random walk. 10 ticks.
+    nav_memory_s: float = field(default=1.0, metadata={
+        "ge": 0.0, "doc": "D heads for its last chosen sender this long after losing it (s)"})
+    # D closing in on T: within this IR range of T, D's proximity rays within touch_cone_deg of
+    # T's bearing are ignored, else obstacle avoidance would turn D away 3 cm short of the 1 cm
+    # contact the referee needs. At 0.14 m centre distance the gap (0.066 m) is narrower than a
+    # robot, so what those rays see is T itself.
+    touch_range_m: float = field(default=0.14, metadata={
+        "ge": 0.0, "doc": "within this range of T, D does not avoid T (m)"})
+    # Covers the +-17 and +-46 deg sensors, not the +-90 side ones.
+    touch_cone_deg: float = field(default=50.0, metadata={
+        "ge": 0.0, "le": 180.0, "doc": "rays this close to T's bearing are ignored then (deg)"})
+    # D transmits? Figure 2 of the paper gives the D-robot no transmit step (T and F have one),
+    # and a navigator relaying its own moving estimate would feed the chain. When true, D sends
+    # its estimate with role D and foragers treat it like any relay.
+    d_transmits: bool = field(default=False, metadata={
+        "doc": "whether D transmits its navigation estimate"})
 
 
 P = TypeVar("P")

@@ -1,0 +1,216 @@
+"""Motion primitives shared by the robot controllers: wheel limits, steering, dead reckoning,
+obstacle avoidance and the random walk.
+
+Everything here is deterministic given its inputs; the only randomness is the numpy Generator
+handed in by the caller.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from swarm_nav.core.params import RobotPhysicsParams
+from swarm_nav.core.types import VelocityCommand
+
+# Timers count down by adding dt_s each tick; 0.1 added ten times is 0.9999999999999999, so
+# every "has this much time passed" comparison allows this much rounding.
+TIME_EPS_S = 1e-9
+
+Point = tuple[float, float]  # a position in the robot's body frame (x ahead, y to the left), m
+
+
+def wrap_angle(angle_rad: float) -> float:
+    """The same direction in (-pi, pi]."""
+    wrapped = math.remainder(angle_rad, math.tau)
+    return math.pi if wrapped == -math.pi else wrapped
+
+
+def limit_velocity(
+    linear_mps: float, angular_radps: float, limits: RobotPhysicsParams
+) -> VelocityCommand:
+    """The command clamped so that neither wheel exceeds its top speed.
+
+    A wheel runs at v +- w * axle / 2, so the constraint is |v| + |w| * axle / 2 <= v_wheel_max.
+    The yaw rate is kept first and the forward speed gets what is left: when a controller asks
+    for both, turning toward the goal matters more than speed, and a robot that cannot turn
+    cannot avoid an obstacle. Non-finite requests become a stop.
+    """
+    if not (math.isfinite(linear_mps) and math.isfinite(angular_radps)):
+        return VelocityCommand(0.0, 0.0)
+    v_wheel_max = limits.max_linear_mps
+    half_axle = 0.5 * limits.axle_length_m
+    w_max = limits.max_angular_radps
+    angular = min(max(angular_radps, -w_max), w_max)
+    room = max(0.0, v_wheel_max - abs(angular) * half_axle)
+    linear = min(max(linear_mps, -room), room)
+    return VelocityCommand(linear, angular)
+
+
+def steer_toward(point: Point, cruise_mps: float, heading_gain: float) -> tuple[float, float]:
+    """Proportional heading control toward a body-frame point: (v, w) before limits.
+
+    Forward speed scales with cos(bearing) and is zero for a point behind: turning round on the
+    spot instead of driving away from the goal while the heading comes round.
+    """
+    bearing = math.atan2(point[1], point[0])
+    return cruise_mps * max(0.0, math.cos(bearing)), heading_gain * bearing
+
+
+def polar_point(range_m: float, bearing_rad: float) -> Point:
+    return range_m * math.cos(bearing_rad), range_m * math.sin(bearing_rad)
+
+
+def dead_reckon(point: Point, command: VelocityCommand, dt_s: float) -> Point:
+    """Where a fixed world point lies in the body frame after driving `command` for dt_s.
+
+    The robot has no global position; integrating its own commanded twist (the e-puck would use
+    its wheel encoders) keeps a remembered direction meaningful after the robot has turned.
+    Exact for a constant twist (the robot moves on a circular arc); collisions make it drift,
+    which is acceptable over the few seconds a memory is kept.
+    """
+    v, w = command.linear_mps, command.angular_radps
+    dtheta = w * dt_s
+    if abs(dtheta) < 1e-12:
+        dx, dy = v * dt_s, 0.0
+    else:
+        radius = v / w
+        dx, dy = radius * math.sin(dtheta), radius * (1.0 - math.cos(dtheta))
+    px, py = point[0] - dx, point[1] - dy
+    c, s = math.cos(dtheta), math.sin(dtheta)
+    return c * px + s * py, -s * px + c * py
+
+
+class ObstacleAvoidance:
+    """Turn away from whatever the front and side proximity rays see closer than a threshold.
+
+    Rear rays (more than 120 deg off the heading) are ignored: driving forward already moves away
+    from something behind. The turn direction is chosen when an avoidance episode starts (away
+    from the side with more activation, a coin flip from the robot's generator on a perfect tie)
+    and kept until the rays are clear, so a robot in a corner does not dither left-right.
+    """
+
+    FRONT_DEG = 60.0  # rays within this of the heading block forward motion
+    SIDE_DEG = 120.0  # rays up to this are side rays; beyond, rear (ignored)
+
+    def __init__(
+        self,
+        angles_deg: Sequence[float],
+        threshold_m: float,
+        turn_speed_radps: float,
+        cruise_mps: float,
+        rng: np.random.Generator,
+    ) -> None:
+        self._angles_rad = tuple(math.radians(a) for a in angles_deg)
+        self._threshold_m = threshold_m
+        self._turn_speed = turn_speed_radps
+        self._cruise = cruise_mps
+        self._rng = rng
+        self._sign = 0.0  # turn direction of the current episode; 0 = not avoiding
+
+    @property
+    def active(self) -> bool:
+        return self._sign != 0.0
+
+    @property
+    def angles_rad(self) -> tuple[float, ...]:
+        return self._angles_rad
+
+    def command(
+        self, proximity_m: Sequence[float], ignore: Sequence[bool] | None = None
+    ) -> tuple[float, float] | None:
+        """(v, w) away from the obstacle, or None when the front and sides are clear.
+
+        `ignore[i]` masks ray i (D closing in on T must not avoid T itself). Non-finite readings
+        count as clear: a broken sensor must not make a robot spin forever.
+        """
+        if len(proximity_m) != len(self._angles_rad):
+            raise ValueError(
+                f"{len(proximity_m)} proximity readings for {len(self._angles_rad)} sensor angles"
+            )
+        asymmetry = 0.0
+        front_activation = 0.0
+        side_activation = 0.0
+        for i, (reading, angle) in enumerate(zip(proximity_m, self._angles_rad, strict=True)):
+            if ignore is not None and ignore[i]:
+                continue
+            off_heading = abs(math.degrees(angle))
+            if off_heading > self.SIDE_DEG or not math.isfinite(reading):
+                continue
+            if reading >= self._threshold_m:
+                continue
+            # 0 at the threshold, 1 at contact: nearer obstacles weigh more.
+            activation = (self._threshold_m - max(reading, 0.0)) / self._threshold_m
+            asymmetry += activation * math.sin(angle)  # > 0: obstacle on the left (CCW side)
+            if off_heading < self.FRONT_DEG:
+                front_activation = max(front_activation, activation)
+            else:
+                side_activation = max(side_activation, activation)
+        if front_activation == 0.0 and side_activation == 0.0:
+            self._sign = 0.0
+            return None
+        if self._sign == 0.0:
+            if abs(asymmetry) > 1e-12:
+                self._sign = -1.0 if asymmetry > 0.0 else 1.0
+            else:
+                self._sign = 1.0 if self._rng.random() < 0.5 else -1.0
+        if front_activation > 0.0:
+            # Something ahead: turn on the spot until the front rays are clear.
+            return 0.0, self._sign * self._turn_speed
+        # Only a side ray: keep going and veer away, harder the nearer the obstacle.
+        return self._cruise, self._sign * self._turn_speed * side_activation
+
+    def reset(self) -> None:
+        self._sign = 0.0
+
+
+class RandomWalk:
+    """Straight runs of exponentially distributed duration, each followed by an on-the-spot turn
+    to a uniformly random new heading (turn angle uniform in [-pi, pi))."""
+
+    RUN = "walk_run"
+    TURN = "walk_turn"
+
+    def __init__(
+        self,
+        mean_run_s: float,
+        cruise_mps: float,
+        turn_speed_radps: float,
+        rng: np.random.Generator,
+    ) -> None:
+        self._mean_run_s = mean_run_s
+        self._cruise = cruise_mps
+        self._turn_speed = turn_speed_radps
+        self._rng = rng
+        self.phase = self.RUN
+        self._turn_sign = 1.0
+        self.remaining_s = float(rng.exponential(mean_run_s))
+
+    def _next_phase(self) -> None:
+        if self.phase == self.RUN:
+            turn = float(self._rng.uniform(-math.pi, math.pi))
+            self.phase = self.TURN
+            self._turn_sign = 1.0 if turn >= 0.0 else -1.0
+            self.remaining_s = abs(turn) / self._turn_speed
+        else:
+            self.phase = self.RUN
+            self.remaining_s = float(self._rng.exponential(self._mean_run_s))
+
+    def step(self, dt_s: float) -> tuple[float, float]:
+        """(v, w) for the next dt_s, advancing the walk's own timers."""
+        # A drawn phase may be shorter than rounding; skip it (bounded: never spin here forever).
+        for _ in range(8):
+            if self.remaining_s > TIME_EPS_S:
+                break
+            self._next_phase()
+        if self.phase == self.RUN:
+            out = (self._cruise, 0.0)
+        else:
+            # The last tick of a turn runs at the fraction of the rate that lands exactly on the
+            # drawn heading, instead of overshooting by up to one tick of turning.
+            fraction = min(1.0, self.remaining_s / dt_s)
+            out = (0.0, self._turn_sign * self._turn_speed * fraction)
+        self.remaining_s -= dt_s
+        return out

@@ -1,0 +1,302 @@
+"""The three robot behaviours of the paper (Section II, Figure 2): T, F and D.
+
+Each controller is a small state machine stepped once per control tick with the tick's
+SensorFrame and the tick length; it returns the velocity to drive during the tick and the
+payload to transmit. Nothing here reads a clock or global randomness.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from swarm_nav.core.params import ControllerParams, RobotPhysicsParams
+from swarm_nav.core.types import (
+    CARDINALITY_UNKNOWN,
+    ControlOutput,
+    NavPayload,
+    Reception,
+    Role,
+    SensorFrame,
+    VelocityCommand,
+)
+
+from .motion import (
+    TIME_EPS_S,
+    ObstacleAvoidance,
+    Point,
+    RandomWalk,
+    dead_reckon,
+    limit_velocity,
+    polar_point,
+    steer_toward,
+    wrap_angle,
+)
+from .navinfo import RelayEstimate, comparably_fresh, on_air, rank_senders
+from .tether import CorrectiveMove
+
+
+def _check_step(robot_id: int, frame: SensorFrame, dt_s: float) -> None:
+    # Wiring errors, not bad messages: fail loudly instead of steering on someone else's data.
+    if frame.robot_id != robot_id:
+        raise ValueError(f"frame for robot {frame.robot_id} given to robot {robot_id}")
+    if not (math.isfinite(dt_s) and dt_s > 0.0):
+        raise ValueError(f"dt_s must be a positive finite number, got {dt_s!r}")
+
+
+def _cardinality_or_none(cardinality: int) -> int | None:
+    return None if cardinality == CARDINALITY_UNKNOWN else cardinality
+
+
+class TargetController:
+    """T: stationary; transmits every tick with cardinality 0, distance 0 and a freshness counter
+    incremented with each transmission (the first transmission carries 1, so it is fresher than
+    the 0 every robot starts with)."""
+
+    def __init__(self, robot_id: int) -> None:
+        self.robot_id = robot_id
+        self.role = Role.T
+        self.freshness = 0
+
+    def step(self, frame: SensorFrame, dt_s: float) -> ControlOutput:
+        _check_step(self.robot_id, frame, dt_s)
+        self.freshness += 1
+        message = NavPayload(self.robot_id, Role.T, frame.tick, True, 0, self.freshness, 0.0)
+        return ControlOutput(VelocityCommand(0.0, 0.0), message)
+
+    def state(self) -> dict[str, Any]:
+        return {
+            "robot_id": self.robot_id,
+            "role": "T",
+            "mode": "stationary",
+            "relay": "source",
+            "cardinality": 0,
+            "freshness": self.freshness,
+            "distance_m": 0.0,
+        }
+
+
+class _MobileController:
+    """What F and D share: the relay estimate, random walk and obstacle avoidance."""
+
+    role: Role
+
+    def __init__(
+        self,
+        robot_id: int,
+        params: ControllerParams,
+        rng: np.random.Generator,
+        limits: RobotPhysicsParams,
+        proximity_angles_deg: Sequence[float],
+    ) -> None:
+        self.robot_id = robot_id
+        self.params = params
+        self.limits = limits
+        self.relay = RelayEstimate(params.freshness_window, params.relay_hold_s)
+        # One generator, drawn from in a fixed order (walk first, then avoidance tie-breaks), so
+        # the same seed and frames always give the same commands.
+        self.walk = RandomWalk(
+            params.walk_mean_run_s, params.cruise_speed_mps, params.turn_speed_radps, rng
+        )
+        self.avoidance = ObstacleAvoidance(
+            proximity_angles_deg,
+            params.avoid_distance_m,
+            params.turn_speed_radps,
+            params.cruise_speed_mps,
+            rng,
+        )
+        self.mode = RandomWalk.RUN
+        self.last_command = VelocityCommand(0.0, 0.0)
+
+    def _payload(self, tick: int, emitting: bool) -> NavPayload:
+        # The fields always carry the current estimate (useful in the bag); `emitting` alone
+        # decides whether it goes on air.
+        return NavPayload(
+            self.robot_id,
+            self.role,
+            tick,
+            emitting,
+            self.relay.cardinality,
+            self.relay.freshness,
+            self.relay.distance_m,
+        )
+
+    def _drive(
+        self,
+        frame: SensorFrame,
+        dt_s: float,
+        goal: Point | None,
+        goal_mode: str,
+        ignore_rays: Sequence[bool] | None = None,
+    ) -> VelocityCommand:
+        """Steer to `goal` if any, else random-walk; obstacle avoidance overrides both."""
+        if goal is not None:
+            v, w = steer_toward(goal, self.params.cruise_speed_mps, self.params.heading_gain)
+            mode = goal_mode
+        else:
+            # The walk's timers run only while it is in control (also while avoidance overrides
+            # it), so a corrective move or navigation pauses it rather than eating its run.
+            v, w = self.walk.step(dt_s)
+            mode = self.walk.phase
+        avoid = self.avoidance.command(frame.proximity_m, ignore_rays)
+        if avoid is not None:
+            v, w = avoid
+            mode = "avoid"
+        self.mode = mode
+        self.last_command = limit_velocity(v, w, self.limits)
+        return self.last_command
+
+    def _base_state(self) -> dict[str, Any]:
+        return {
+            "robot_id": self.robot_id,
+            "role": self.role.name,
+            "mode": self.mode,
+            "relay": self.relay.status.value,
+            "cardinality": _cardinality_or_none(self.relay.cardinality),
+            "freshness": self.relay.freshness,
+            "distance_m": self.relay.distance_m,
+        }
+
+
+class ForagerController(_MobileController):
+    """F: forages by random walk with obstacle avoidance, relays navigation information and, in
+    the cardinality algorithm, makes corrective moves back toward its lowest-cardinality
+    neighbour. Never stops to help."""
+
+    role = Role.F
+
+    def __init__(
+        self,
+        robot_id: int,
+        params: ControllerParams,
+        rng: np.random.Generator,
+        limits: RobotPhysicsParams,
+        proximity_angles_deg: Sequence[float],
+    ) -> None:
+        super().__init__(robot_id, params, rng, limits, proximity_angles_deg)
+        self.tether: CorrectiveMove | None = None
+        if params.algorithm == "cardinality":
+            self.tether = CorrectiveMove(params.corrective_max_s, params.corrective_arrive_m)
+
+    def step(self, frame: SensorFrame, dt_s: float) -> ControlOutput:
+        _check_step(self.robot_id, frame, dt_s)
+        heard = on_air(frame.receptions)
+        self.relay.update(heard, dt_s)
+        goal = None
+        if self.tether is not None:
+            self.tether.observe(
+                comparably_fresh(heard, self.relay.freshness, self.params.freshness_window)
+            )
+            goal = self.tether.target()
+        command = self._drive(frame, dt_s, goal, "correct")
+        if self.tether is not None:
+            self.tether.advance(command, dt_s)
+        return ControlOutput(command, self._payload(frame.tick, self.relay.emitting))
+
+    def state(self) -> dict[str, Any]:
+        out = self._base_state()
+        if self.tether is not None:
+            out["reference_cardinality"] = self.tether.reference_cardinality
+            out["corrective_moves"] = self.tether.started
+            out["corrective_give_ups"] = self.tether.given_up
+        return out
+
+
+class _NavMemory:
+    """D's memory of the sender it last chose: a dead-reckoned body-frame point."""
+
+    def __init__(self) -> None:
+        self.point: Point | None = None
+        self.sender_id = -1
+        self.sender_role: Role | None = None
+        self.age_s = math.inf
+
+    def remember(self, reception: Reception) -> None:
+        self.point = polar_point(reception.range_m, reception.bearing_rad)
+        self.sender_id = reception.payload.sender_id
+        self.sender_role = reception.payload.role
+        self.age_s = 0.0
+
+    def valid(self, memory_s: float) -> bool:
+        return self.point is not None and self.age_s <= memory_s + TIME_EPS_S
+
+    def advance(self, command: VelocityCommand, dt_s: float) -> None:
+        if self.point is not None:
+            self.point = dead_reckon(self.point, command, dt_s)
+            self.age_s += dt_s
+
+
+class SeekerController(_MobileController):
+    """D: navigates to T.
+
+    random_walk: steers by no message (it only recognises T on contact, see _touch_mask). can:
+    heads for the comparably fresh sender with the least
+    effective distance. cardinality: least cardinality, then least effective distance. Both
+    random-walk when nothing usable has been heard for nav_memory_s.
+    """
+
+    role = Role.D
+
+    def __init__(
+        self,
+        robot_id: int,
+        params: ControllerParams,
+        rng: np.random.Generator,
+        limits: RobotPhysicsParams,
+        proximity_angles_deg: Sequence[float],
+    ) -> None:
+        super().__init__(robot_id, params, rng, limits, proximity_angles_deg)
+        self.memory = _NavMemory()
+        self.chosen: Reception | None = None  # this tick's choice, None when nothing usable
+        self.target_id: int | None = None  # the sender being steered to (heard or recalled)
+
+    def _touch_mask(self, heard: Sequence[Reception], goal_in_use: bool) -> list[bool] | None:
+        """Rays to ignore because they look at T, which D is about to touch.
+
+        T is located by its own message when heard this tick (in every algorithm, random_walk
+        included: recognising T on contact is not navigation, and without it a random-walking
+        D would turn away 3 cm short of T and could never finish), else by the recalled goal.
+        """
+        t_heard = [r for r in heard if r.payload.role == Role.T]
+        if t_heard:
+            point: Point | None = polar_point(t_heard[0].range_m, t_heard[0].bearing_rad)
+        elif goal_in_use and self.memory.sender_role == Role.T:
+            point = self.memory.point
+        else:
+            point = None
+        if point is None or math.hypot(*point) > self.params.touch_range_m:
+            return None
+        bearing = math.atan2(point[1], point[0])
+        cone = math.radians(self.params.touch_cone_deg)
+        return [abs(wrap_angle(a - bearing)) <= cone for a in self.avoidance.angles_rad]
+
+    def step(self, frame: SensorFrame, dt_s: float) -> ControlOutput:
+        _check_step(self.robot_id, frame, dt_s)
+        self.chosen = None
+        heard = on_air(frame.receptions)
+        if self.params.algorithm != "random_walk":
+            self.relay.update(heard, dt_s)
+            fresh = comparably_fresh(heard, self.relay.freshness, self.params.freshness_window)
+            ranked = rank_senders(fresh, self.params.algorithm)
+            if ranked:
+                self.chosen = ranked[0]
+                self.memory.remember(self.chosen)
+        goal = None
+        goal_mode = "navigate" if self.chosen is not None else "recall"
+        self.target_id = None
+        if self.memory.valid(self.params.nav_memory_s):
+            goal = self.memory.point
+            self.target_id = self.memory.sender_id
+        mask = self._touch_mask(heard, goal is not None)
+        command = self._drive(frame, dt_s, goal, goal_mode, mask)
+        self.memory.advance(command, dt_s)
+        emitting = self.params.d_transmits and self.relay.emitting
+        return ControlOutput(command, self._payload(frame.tick, emitting))
+
+    def state(self) -> dict[str, Any]:
+        out = self._base_state()
+        out["target_id"] = self.target_id
+        return out

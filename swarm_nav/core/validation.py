@@ -1,0 +1,219 @@
+"""Receiver-side checks on every IR reception before a controller sees it (DESIGN.md §9).
+
+A bad message (NaN or negative distance, impossible cardinality, a forged or unknown sender id)
+is dropped and counted, never a crash. The ROS robot node calls `reception_from_fields` on the
+raw fields of a swarm_nav_msgs/IrReception (plain ints, floats and bools; role as an int)
+before it builds any domain object; the in-process bus calls `check_domain_reception` or
+`sanitize_frame` on the Receptions it built. Both go through the same `check_reception`, so a
+message is judged the same way with or without middleware.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from collections.abc import Collection, Iterable
+from typing import Any
+
+import numpy as np
+
+from .types import (
+    CARDINALITY_MAX,
+    CARDINALITY_UNKNOWN,
+    NavPayload,
+    Reception,
+    Role,
+    SensorFrame,
+)
+
+# Reason keys, in the order the checks run (the first failing one is reported): who sent it,
+# then what kind of sender, then each field.
+BAD_SENDER_ID = "bad_sender_id"  # negative or not an integer
+OWN_ID = "own_id"  # claims to come from the receiver itself
+UNKNOWN_SENDER = "unknown_sender"  # not in the roster (when one is given)
+BAD_ROLE = "bad_role"  # not 0 (T), 1 (D) or 2 (F)
+BAD_TICK = "bad_tick"  # negative or not an integer
+NOT_EMITTING = "not_emitting"  # a silent payload carries nothing and should not be on air
+BAD_CARDINALITY = "bad_cardinality"  # negative, or above CARDINALITY_MAX and not UNKNOWN
+BAD_FRESHNESS = "bad_freshness"  # negative or not an integer
+BAD_DISTANCE = "bad_distance"  # NaN, infinite or negative
+BAD_RANGE = "bad_range"  # NaN, infinite or negative
+BAD_BEARING = "bad_bearing"  # NaN or infinite
+
+DROP_REASONS = (
+    BAD_SENDER_ID,
+    OWN_ID,
+    UNKNOWN_SENDER,
+    BAD_ROLE,
+    BAD_TICK,
+    NOT_EMITTING,
+    BAD_CARDINALITY,
+    BAD_FRESHNESS,
+    BAD_DISTANCE,
+    BAD_RANGE,
+    BAD_BEARING,
+)
+
+_ROLE_VALUES = frozenset(int(r) for r in Role)
+
+
+def _is_int(value: Any) -> bool:
+    # bool is an int subclass in Python, but True is not a robot id.
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def _is_finite_real(value: Any) -> bool:
+    return (
+        isinstance(value, numbers.Real)
+        and not isinstance(value, bool)
+        and math.isfinite(float(value))
+    )
+
+
+def _is_set_flag(value: Any) -> bool:
+    # A ROS bool arrives as bool; numpy bools and 0/1 ints come from arrays and drivers.
+    return isinstance(value, (bool, np.bool_, numbers.Integral)) and bool(value) and value == 1
+
+
+def check_reception(
+    sender_id: Any,
+    role: Any,
+    tick: Any,
+    emitting: Any,
+    cardinality: Any,
+    freshness: Any,
+    distance_m: Any,
+    range_m: Any,
+    bearing_rad: Any,
+    own_id: int,
+    roster: Collection[int] | None = None,
+) -> str | None:
+    """None when the reception may reach the controller, else the reason key for dropping it.
+
+    Takes raw field values (anything a message or a driver could hand over) and never raises.
+    """
+    if not _is_int(sender_id) or sender_id < 0:
+        return BAD_SENDER_ID
+    if sender_id == own_id:
+        return OWN_ID
+    if roster is not None and sender_id not in roster:
+        return UNKNOWN_SENDER
+    if not _is_int(role) or int(role) not in _ROLE_VALUES:
+        return BAD_ROLE
+    if not _is_int(tick) or tick < 0:
+        return BAD_TICK
+    if not _is_set_flag(emitting):
+        return NOT_EMITTING
+    if (
+        not _is_int(cardinality)
+        or cardinality < 0
+        or (cardinality > CARDINALITY_MAX and cardinality != CARDINALITY_UNKNOWN)
+    ):
+        return BAD_CARDINALITY
+    if not _is_int(freshness) or freshness < 0:
+        return BAD_FRESHNESS
+    if not _is_finite_real(distance_m) or distance_m < 0:
+        return BAD_DISTANCE
+    if not _is_finite_real(range_m) or range_m < 0:
+        return BAD_RANGE
+    if not _is_finite_real(bearing_rad):
+        return BAD_BEARING
+    return None
+
+
+def reception_from_fields(
+    sender_id: Any,
+    role: Any,
+    tick: Any,
+    emitting: Any,
+    cardinality: Any,
+    freshness: Any,
+    distance_m: Any,
+    range_m: Any,
+    bearing_rad: Any,
+    own_id: int,
+    roster: Collection[int] | None = None,
+) -> Reception | str:
+    """The domain Reception built from raw fields, or the reason key it was dropped for."""
+    reason = check_reception(
+        sender_id, role, tick, emitting, cardinality, freshness, distance_m, range_m,
+        bearing_rad, own_id, roster,
+    )
+    if reason is not None:
+        return reason
+    payload = NavPayload(
+        sender_id=int(sender_id),
+        role=Role(int(role)),
+        tick=int(tick),
+        emitting=True,
+        cardinality=int(cardinality),
+        freshness=int(freshness),
+        distance_m=float(distance_m),
+    )
+    return Reception(payload, float(range_m), float(bearing_rad))
+
+
+def check_domain_reception(
+    reception: Reception, own_id: int, roster: Collection[int] | None = None
+) -> str | None:
+    """check_reception on an already built Reception (the in-process bus)."""
+    p = reception.payload
+    return check_reception(
+        p.sender_id, p.role, p.tick, p.emitting, p.cardinality, p.freshness, p.distance_m,
+        reception.range_m, reception.bearing_rad, own_id, roster,
+    )
+
+
+class DropCounter:
+    """How many receptions were dropped, per reason and in total."""
+
+    def __init__(self) -> None:
+        self._counts: dict[str, int] = {}
+
+    def add(self, reason: str) -> None:
+        self._counts[reason] = self._counts.get(reason, 0) + 1
+
+    def admit(self, result: Reception | str) -> Reception | None:
+        """Pass a reception through; count and swallow a drop reason."""
+        if isinstance(result, str):
+            self.add(result)
+            return None
+        return result
+
+    def count(self, reason: str) -> int:
+        return self._counts.get(reason, 0)
+
+    @property
+    def total(self) -> int:
+        return sum(self._counts.values())
+
+    def as_dict(self) -> dict[str, Any]:
+        """{"total": n, "by_reason": {reason: n, ...}} with reasons sorted, for logs and JSON."""
+        return {"total": self.total, "by_reason": dict(sorted(self._counts.items()))}
+
+
+def sanitize_frame(
+    frame: SensorFrame,
+    counter: DropCounter | None = None,
+    roster: Collection[int] | None = None,
+) -> SensorFrame:
+    """The frame with every bad reception removed (and counted), for the in-process bus."""
+    kept = list(_admitted(frame.receptions, frame.robot_id, counter, roster))
+    if len(kept) == len(frame.receptions):
+        return frame
+    return dataclasses.replace(frame, receptions=tuple(kept))
+
+
+def _admitted(
+    receptions: Iterable[Reception],
+    own_id: int,
+    counter: DropCounter | None,
+    roster: Collection[int] | None,
+) -> Iterable[Reception]:
+    for reception in receptions:
+        reason = check_domain_reception(reception, own_id, roster)
+        if reason is None:
+            yield reception
+        elif counter is not None:
+            counter.add(reason)

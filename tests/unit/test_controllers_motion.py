@@ -1,0 +1,195 @@
+"""Motion primitives: wheel limits, steering, dead reckoning, obstacle avoidance, random walk."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from swarm_nav.controllers.motion import (
+    ObstacleAvoidance,
+    RandomWalk,
+    dead_reckon,
+    limit_velocity,
+    steer_toward,
+    wrap_angle,
+)
+from swarm_nav.core.params import ControllerParams, ProximityParams, RobotPhysicsParams
+from swarm_nav.core.types import VelocityCommand
+
+LIMITS = RobotPhysicsParams()
+# e-puck by hand: 6.28 rad/s x 0.0205 m = 0.12874 m/s per wheel; yaw 2 x 0.12874 / 0.053 rad/s.
+V_MAX = 0.12874
+W_MAX = 2 * 0.12874 / 0.053
+HALF_AXLE = 0.0265
+ANGLES = ProximityParams().angles_deg  # -17, -46, -90, -152, 152, 90, 46, 17
+THRESHOLD = 0.03
+CLEAR = 0.04
+
+
+def within_wheel_limits(cmd: VelocityCommand) -> bool:
+    return abs(cmd.linear_mps) + abs(cmd.angular_radps) * HALF_AXLE <= V_MAX + 1e-12
+
+
+@pytest.mark.parametrize(
+    ("request_vw", "expected_vw"),
+    [
+        pytest.param((0.05, 0.0), (0.05, 0.0), id="within"),
+        pytest.param((0.2, 0.0), (V_MAX, 0.0), id="too-fast"),
+        pytest.param((-0.2, 0.0), (-V_MAX, 0.0), id="too-fast-backwards"),
+        pytest.param((0.0, 10.0), (0.0, W_MAX), id="spin-too-fast"),
+        pytest.param((0.0, -10.0), (0.0, -W_MAX), id="spin-too-fast-cw"),
+        # turning keeps priority: v gets what is left, 0.12874 - 3.0 x 0.0265 = 0.04924
+        pytest.param((0.1, 3.0), (0.04924, 3.0), id="turn-priority"),
+        pytest.param((0.1, 10.0), (0.0, W_MAX), id="saturated-turn-no-forward"),
+        pytest.param((math.nan, 1.0), (0.0, 0.0), id="nan-stops"),
+        pytest.param((0.1, math.inf), (0.0, 0.0), id="inf-stops"),
+    ],
+)
+def test_limit_velocity(request_vw: tuple[float, float], expected_vw: tuple[float, float]) -> None:
+    cmd = limit_velocity(*request_vw, LIMITS)
+    assert cmd.linear_mps == pytest.approx(expected_vw[0], abs=1e-9)
+    assert cmd.angular_radps == pytest.approx(expected_vw[1], abs=1e-9)
+    assert within_wheel_limits(cmd)
+
+
+def test_limit_velocity_never_exceeds_wheel_speed() -> None:
+    rng = np.random.default_rng(0)
+    for v, w in rng.uniform(-1.0, 1.0, size=(2000, 2)) * (0.5, 20.0):
+        assert within_wheel_limits(limit_velocity(float(v), float(w), LIMITS))
+
+
+@pytest.mark.parametrize(
+    ("angle", "expected"),
+    [(0.0, 0.0), (math.pi, math.pi), (-math.pi, math.pi), (3 * math.pi / 2, -math.pi / 2),
+     (-5 * math.pi / 2, -math.pi / 2)],
+)
+def test_wrap_angle(angle: float, expected: float) -> None:
+    assert wrap_angle(angle) == pytest.approx(expected)
+
+
+@pytest.mark.parametrize(
+    ("point", "expected_vw"),
+    [
+        pytest.param((1.0, 0.0), (0.1, 0.0), id="ahead"),
+        pytest.param((0.0, 1.0), (0.0, 3.0 * math.pi / 2), id="left"),
+        pytest.param((0.0, -1.0), (0.0, -3.0 * math.pi / 2), id="right"),
+        pytest.param((-1.0, 0.0), (0.0, 3.0 * math.pi), id="behind-turn-on-spot"),
+        pytest.param((1.0, 1.0), (0.1 * math.cos(math.pi / 4), 3.0 * math.pi / 4), id="diag"),
+    ],
+)
+def test_steer_toward(point: tuple[float, float], expected_vw: tuple[float, float]) -> None:
+    v, w = steer_toward(point, 0.1, 3.0)
+    assert v == pytest.approx(expected_vw[0], abs=1e-12)
+    assert w == pytest.approx(expected_vw[1])
+
+
+@pytest.mark.parametrize(
+    ("point", "v", "w", "dt", "expected"),
+    [
+        pytest.param((1.0, 0.0), 0.1, 0.0, 1.0, (0.9, 0.0), id="forward"),
+        # turning left by 90 deg: what was ahead is now on the right, what was left is ahead
+        pytest.param((1.0, 0.0), 0.0, math.pi / 2, 1.0, (0.0, -1.0), id="turn-left-ahead"),
+        pytest.param((0.0, 0.3), 0.0, math.pi / 2, 1.0, (0.3, 0.0), id="turn-left-left"),
+        # a quarter circle of radius 1 to the left ends at (1, 1) facing +y; the point (1, 1)
+        # is then the origin of the body frame
+        pytest.param((1.0, 1.0), math.pi / 2, math.pi / 2, 1.0, (0.0, 0.0), id="arc"),
+    ],
+)
+def test_dead_reckon(
+    point: tuple[float, float], v: float, w: float, dt: float, expected: tuple[float, float]
+) -> None:
+    assert dead_reckon(point, VelocityCommand(v, w), dt) == pytest.approx(expected, abs=1e-12)
+
+
+def readings(**near: float) -> list[float]:
+    """Clear readings except the named sensors, e.g. readings(l17=0.01)."""
+    names = ["r17", "r46", "r90", "r152", "l152", "l90", "l46", "l17"]
+    out = [CLEAR] * 8
+    for name, value in near.items():
+        out[names.index(name)] = value
+    return out
+
+
+def avoider(seed: int = 0) -> ObstacleAvoidance:
+    return ObstacleAvoidance(ANGLES, THRESHOLD, 2.5, 0.1, np.random.default_rng(seed))
+
+
+@pytest.mark.parametrize(
+    ("prox", "expected"),
+    [
+        pytest.param(readings(), None, id="clear"),
+        # front-left obstacle: turn clockwise (w < 0) on the spot
+        pytest.param(readings(l17=0.01), (0.0, -2.5), id="front-left"),
+        pytest.param(readings(r17=0.01), (0.0, 2.5), id="front-right"),
+        pytest.param(readings(l46=0.02), (0.0, -2.5), id="left-46"),
+        pytest.param(readings(r46=0.02), (0.0, 2.5), id="right-46"),
+        # side only: keep driving, veer away at 2.5 x (0.03 - 0.015) / 0.03 = 1.25 rad/s
+        pytest.param(readings(l90=0.015), (0.1, -1.25), id="side-left"),
+        pytest.param(readings(r90=0.015), (0.1, 1.25), id="side-right"),
+        pytest.param(readings(r152=0.0, l152=0.0), None, id="rear-ignored"),
+        pytest.param(readings(l17=THRESHOLD), None, id="at-threshold-is-clear"),
+        pytest.param(readings(l17=math.nan), None, id="nan-is-clear"),
+        # nearer on the left than on the right: turn right
+        pytest.param(readings(l17=0.005, r17=0.02), (0.0, -2.5), id="nearer-side-wins"),
+    ],
+)
+def test_obstacle_avoidance_turns_away_from_near_side(
+    prox: list[float], expected: tuple[float, float] | None
+) -> None:
+    out = avoider().command(prox)
+    if expected is None:
+        assert out is None
+    else:
+        assert out == pytest.approx(expected)
+
+
+def test_avoidance_symmetric_obstacle_turns_either_way_on_the_spot() -> None:
+    out = avoider().command(readings(l17=0.01, r17=0.01))
+    assert out is not None and out[0] == 0.0 and abs(out[1]) == pytest.approx(2.5)
+
+
+def test_avoidance_keeps_its_direction_during_an_episode() -> None:
+    av = avoider()
+    assert av.command(readings(l17=0.01)) == pytest.approx((0.0, -2.5))
+    # the obstacle now appears on the right (a corner): keep turning the same way, no dithering
+    assert av.command(readings(r17=0.01)) == pytest.approx((0.0, -2.5))
+    assert av.command(readings()) is None
+    # a new episode picks its direction afresh
+    assert av.command(readings(r17=0.01)) == pytest.approx((0.0, 2.5))
+
+
+def test_avoidance_mask_ignores_rays() -> None:
+    mask = [False] * 8
+    mask[7] = True
+    assert avoider().command(readings(l17=0.01), mask) is None
+
+
+def test_avoidance_rejects_wrong_reading_count() -> None:
+    with pytest.raises(ValueError):
+        avoider().command([CLEAR] * 7)
+
+
+def test_random_walk_runs_then_turns_by_the_drawn_angle() -> None:
+    p = ControllerParams()
+    rng = np.random.default_rng(42)
+    walk = RandomWalk(p.walk_mean_run_s, 0.1, 2.5, rng)
+    # Replay the draws: first the run length, then the turn angle.
+    replay = np.random.default_rng(42)
+    run_s = replay.exponential(p.walk_mean_run_s)
+    turn = replay.uniform(-math.pi, math.pi)
+    dt = 0.1
+    run_ticks = math.ceil(run_s / dt - 1e-9)
+    phases, turned = [], 0.0
+    for _ in range(run_ticks + math.ceil(abs(turn) / 2.5 / dt) + 1):
+        v, w = walk.step(dt)
+        phases.append(walk.phase)
+        if walk.phase == RandomWalk.TURN:
+            assert v == 0.0
+            turned += w * dt
+        else:
+            assert (v, w) == (0.1, 0.0)
+    assert phases[:run_ticks] == [RandomWalk.RUN] * run_ticks
+    assert phases[run_ticks] == RandomWalk.TURN
+    assert turned == pytest.approx(turn)  # the turn lands on the drawn heading, no overshoot
