@@ -13,21 +13,26 @@ from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
 
+def _p(default: Any, doc: str, **bounds: Any) -> Any:
+    """A field with its ROS parameter description and the bounds the config accepts."""
+    return field(default=default, metadata={"doc": doc, **bounds})
+
+
 @dataclass(frozen=True, slots=True)
 class RobotPhysicsParams:
     """An e-puck: a 74 mm disc on two wheels."""
 
-    radius_m: float = 0.037
-    mass_kg: float = 0.150
-    wheel_radius_m: float = 0.0205
-    axle_length_m: float = 0.053
-    max_wheel_speed_radps: float = 6.28  # 1000 steps/s
-    friction: float = 0.6  # Coulomb coefficient between bodies (and with walls)
+    radius_m: float = _p(0.037, "body radius (m)", gt=0.0, le=0.5)
+    mass_kg: float = _p(0.150, "body mass (kg)", gt=0.0)
+    wheel_radius_m: float = _p(0.0205, "wheel radius (m)", gt=0.0)
+    axle_length_m: float = _p(0.053, "distance between the wheels (m)", gt=0.0)
+    max_wheel_speed_radps: float = _p(6.28, "wheel speed limit (rad/s; 1000 steps/s)", gt=0.0)
+    friction: float = _p(0.6, "Coulomb friction between bodies and with walls", ge=0.0)
     # The drive tracks the commanded wheel speeds through a stiff velocity servo: pymunk applies
     # up to this force/torque to reach the commanded twist each substep, so a robot pushed by
     # another, or driving into a wall, is stopped by the contact instead of passing through.
-    max_drive_force_n: float = 5.0
-    max_drive_torque_nm: float = 0.2
+    max_drive_force_n: float = _p(5.0, "largest force the drive servo applies (N)", gt=0.0)
+    max_drive_torque_nm: float = _p(0.2, "largest torque the drive servo applies (N m)", gt=0.0)
 
     @property
     def max_linear_mps(self) -> float:
@@ -40,37 +45,47 @@ class RobotPhysicsParams:
 
 @dataclass(frozen=True, slots=True)
 class ArenaParams:
-    side_m: float = 2.0  # square arena, walls on its border, origin at its centre
-    wall_thickness_m: float = 0.02
+    side_m: float = _p(2.0, "side of the square arena (m); origin at its centre", gt=0.0, le=100.0)
+    wall_thickness_m: float = _p(0.02, "wall thickness (m)", gt=0.0)
 
 
 @dataclass(frozen=True, slots=True)
 class MediumParams:
     """The IR range-and-bearing link."""
 
-    ir_range_m: float = 0.40
-    occlusion: bool = True  # other robots' bodies block the line of sight
-    range_noise_std_m: float = 0.0  # additive Gaussian, on the measured range
-    range_noise_rel: float = 0.0  # multiplicative Gaussian std (fraction of the range)
-    bearing_noise_std_rad: float = 0.0
-    packet_loss: float = 0.0  # probability that one delivery is lost
-    max_receptions_per_tick: int = 0  # 0 = unlimited (ARGoS' board handles about 5)
+    ir_range_m: float = _p(0.40, "IR range-and-bearing range, centre to centre (m)", gt=0.0)
+    occlusion: bool = _p(True, "other robots' bodies block the line of sight")
+    range_noise_std_m: float = _p(0.0, "additive Gaussian noise on the measured range (m)",
+                                  ge=0.0)
+    range_noise_rel: float = _p(0.0, "multiplicative Gaussian noise std, fraction of the range",
+                                ge=0.0, le=1.0)
+    bearing_noise_std_rad: float = _p(0.0, "Gaussian noise on the measured bearing (rad)",
+                                      ge=0.0)
+    packet_loss: float = _p(0.0, "probability that one delivery is lost", ge=0.0, le=1.0)
+    max_receptions_per_tick: int = _p(
+        0, "receptions a robot can take per tick, nearest first; 0 = unlimited "
+           "(ARGoS' board handles about 5)", ge=0)
 
 
 @dataclass(frozen=True, slots=True)
 class ProximityParams:
-    range_m: float = 0.04  # useful range of the e-puck's IR proximity sensors
-    noise_std_m: float = 0.0
+    range_m: float = _p(0.04, "useful range of the IR proximity sensors (m)", gt=0.0)
+    noise_std_m: float = _p(0.0, "Gaussian noise on proximity readings (m)", ge=0.0)
     # Sensor directions from the robot's heading, counter-clockwise positive (e-puck layout).
-    angles_deg: tuple[float, ...] = (-17.0, -46.0, -90.0, -152.0, 152.0, 90.0, 46.0, 17.0)
+    angles_deg: tuple[float, ...] = _p(
+        (-17.0, -46.0, -90.0, -152.0, 152.0, 90.0, 46.0, 17.0),
+        "sensor directions from the heading, counter-clockwise positive (deg)",
+        min_length=8, max_length=8)
 
 
 @dataclass(frozen=True, slots=True)
 class TimingParams:
-    control_period_s: float = 0.1  # one tick: one control step of every robot
-    physics_substeps: int = 10  # pymunk steps per tick
-    time_limit_s: float = 600.0  # referee: failure at this sim time
-    touch_margin_m: float = 0.01  # referee: D touches T at centre distance <= 2 r + margin
+    control_period_s: float = _p(0.1, "one tick: one control step of every robot (s)",
+                                 gt=0.0, le=10.0)
+    physics_substeps: int = _p(10, "pymunk steps per tick", ge=1, le=1000)
+    time_limit_s: float = _p(600.0, "referee: the trial fails at this sim time (s)", gt=0.0)
+    touch_margin_m: float = _p(0.01, "referee: D touches T at centre distance <= 2 r + this (m)",
+                               ge=0.0)
 
 
 @dataclass(frozen=True, slots=True)

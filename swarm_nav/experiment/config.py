@@ -58,7 +58,8 @@ def model_for(cls: type) -> type[BaseModel]:
             continue
         if "choices" in meta:
             hint = Literal[tuple(meta["choices"])]
-        bounds = {k: meta[k] for k in ("ge", "gt", "le", "lt") if k in meta}
+        bounds = {k: meta[k] for k in ("ge", "gt", "le", "lt", "min_length", "max_length")
+                  if k in meta}
         if typing.get_origin(hint) is tuple:
             hint = list[float]
             default = list(default)
