@@ -70,3 +70,18 @@ class DrainLoop:
     def destroy(self) -> None:
         self._sigint.destroy()
 
+
+
+def lockstep_node_options() -> dict:
+    """Node keyword arguments for a node that is served by DrainLoop, not by an executor.
+
+    Nobody would answer its parameter and type-description services, and each service costs
+    two DDS endpoints that every other participant must discover (about 60 ms of start-up per
+    service on our machines): a lockstep node creates none.
+    """
+    from rclpy.parameter import Parameter
+
+    return {
+        "start_parameter_services": False,
+        "parameter_overrides": [Parameter("start_type_description_service", value=False)],
+    }

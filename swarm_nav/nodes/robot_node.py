@@ -29,7 +29,7 @@ from swarm_nav.core.params import ControllerParams, ProximityParams, RobotPhysic
 from swarm_nav.core.seeding import robot_rng
 from swarm_nav.core.validation import DropCounter
 from swarm_nav.nodes import convert
-from swarm_nav.nodes.drain import DrainLoop, Interrupted
+from swarm_nav.nodes.drain import DrainLoop, Interrupted, lockstep_node_options
 from swarm_nav.nodes.ros_params import declare, declare_dataclass
 
 QOS = QoSProfile(
@@ -40,7 +40,7 @@ QOS = QoSProfile(
 
 class RobotNode(Node):
     def __init__(self) -> None:
-        super().__init__("robot")
+        super().__init__("robot", **lockstep_node_options())
         self.robot_id = declare(self, "robot_id", 0, "this robot's id (0..65534)")
         role = declare(self, "role", "F", "T (target), D (must reach T) or F (forager)")
         seed = declare(self, "seed", 1, "trial seed; this robot's randomness derives from it")

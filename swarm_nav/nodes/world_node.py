@@ -35,7 +35,7 @@ from swarm_nav.core.params import WorldParams
 from swarm_nav.core.roster import roster_from_dicts
 from swarm_nav.core.validation import DropCounter
 from swarm_nav.nodes import convert
-from swarm_nav.nodes.drain import DrainLoop, Interrupted
+from swarm_nav.nodes.drain import DrainLoop, Interrupted, lockstep_node_options
 from swarm_nav.nodes.ros_params import declare, declare_dataclass
 from swarm_nav.world.world import World, validate_roster
 
@@ -61,7 +61,7 @@ ROLE_COLORS = {
 
 class WorldNode(Node):
     def __init__(self) -> None:
-        super().__init__("world")
+        super().__init__("world", **lockstep_node_options())
         self.params: WorldParams = declare_dataclass(self, WorldParams())
         self.seed = declare(self, "seed", 1, "trial seed: the world's noise derives from it")
         roster_file = declare(self, "roster_file", "",
