@@ -15,6 +15,7 @@ import tempfile
 from pathlib import Path
 
 DOMAIN_MIN = 1
+FASTDDS_PROFILE = Path(__file__).resolve().parents[2] / "config" / "fastdds_localhost.xml"
 DOMAIN_MAX = 100
 
 
@@ -79,5 +80,9 @@ def isolated_ros_env(domain_id: int, base: dict[str, str] | None = None) -> dict
     env.pop("ROS_STATIC_PEERS", None)
     env.pop("ROS_LOCALHOST_ONLY", None)  # deprecated in Jazzy; conflicts with the range setting
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    if FASTDDS_PROFILE.is_file():
+        # Faster start-up discovery (config/fastdds_localhost.xml says why); a user's own
+        # profile wins.
+        env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
     env["PYTHONUNBUFFERED"] = "1"
     return env
