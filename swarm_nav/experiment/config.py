@@ -87,12 +87,17 @@ ControllerConfig = model_for(core_params.ControllerParams)
 
 class PlacementConfig(BaseModel):
     model_config = STRICT
-    mode: Literal["lattice", "random"] = "lattice"
-    corner_margin_m: float = Field(0.15, gt=0)
-    wall_margin_m: float = Field(0.06, gt=0)
-    max_arrangements: int = Field(4, ge=1, le=1000)
-    seed: int = Field(0, ge=0)
-    arrangements: Literal["all"] | list[int] = "all"
+    mode: Literal["lattice", "random"] = Field(
+        "lattice", description="F-robots on grid-cell sites (enumerated) or uniform random")
+    corner_margin_m: float = Field(
+        0.15, gt=0, description="D and T centres this far from both walls of their corner (m)")
+    wall_margin_m: float = Field(0.06, gt=0, description="F centres this far from walls (m)")
+    max_arrangements: int = Field(
+        4, ge=1, le=1000, description="arrangements per population (evenly spaced through "
+                                      "the enumeration; the number of random ones)")
+    seed: int = Field(0, ge=0, description="seed of random placements and initial headings")
+    arrangements: Literal["all"] | list[int] = Field(
+        "all", description="which arrangement indices to run")
 
     coerce_floats = field_validator("corner_margin_m", "wall_margin_m", mode="before")(
         classmethod(lambda cls, v: _float_ok(v)))
@@ -100,12 +105,18 @@ class PlacementConfig(BaseModel):
 
 class RuntimeConfig(BaseModel):
     model_config = STRICT
-    mode: Literal["lockstep", "realtime"] = "lockstep"
-    unresponsive_timeout_s: float = Field(5.0, gt=0)
-    startup_timeout_s: float = Field(60.0, gt=0)
-    trial_wall_timeout_s: float = Field(900.0, gt=0)
-    shutdown_timeout_s: float = Field(10.0, gt=0)
-    record: bool = True
+    mode: Literal["lockstep", "realtime"] = Field(
+        "lockstep", description="deterministic tick barrier, or paced by the wall clock")
+    unresponsive_timeout_s: float = Field(
+        5.0, gt=0, description="wall seconds a robot may miss the barrier before it is "
+                               "declared unresponsive")
+    startup_timeout_s: float = Field(60.0, gt=0, description="wall seconds to wait for every "
+                                                             "node before tick 0")
+    trial_wall_timeout_s: float = Field(900.0, gt=0, description="wall seconds after which a "
+                                                                 "trial is aborted")
+    shutdown_timeout_s: float = Field(10.0, gt=0, description="wall seconds a node gets to "
+                                                              "exit before it is killed")
+    record: bool = Field(True, description="record every topic to an MCAP bag per trial")
 
     coerce_floats = field_validator(
         "unresponsive_timeout_s", "startup_timeout_s", "trial_wall_timeout_s",
@@ -122,12 +133,17 @@ WORLD_SECTIONS = ("arena", "robot", "medium", "proximity", "timing")
 
 class ExperimentConfig(BaseModel):
     model_config = STRICT
-    name: str = Field("experiment", min_length=1, max_length=80, pattern=r"^[A-Za-z0-9_.-]+$")
-    seed: int = Field(1, ge=0, le=2**31 - 1)
-    repeats: int = Field(1, ge=1, le=1000)
+    name: str = Field("experiment", min_length=1, max_length=80, pattern=r"^[A-Za-z0-9_.-]+$",
+                      description="experiment name (letters, digits, _ . -)")
+    seed: int = Field(1, ge=0, le=2**31 - 1, description="base seed; each trial's seed "
+                                                         "derives from it")
+    repeats: int = Field(1, ge=1, le=1000, description="runs of every arrangement")
     algorithms: list[Literal["random_walk", "can", "cardinality"]] = Field(
-        default_factory=lambda: ["cardinality"], min_length=1)
-    populations: list[int] = Field(default_factory=lambda: [6], min_length=1)
+        default_factory=lambda: ["cardinality"], min_length=1,
+        description="algorithms to compare: random_walk, can, cardinality")
+    populations: list[int] = Field(
+        default_factory=lambda: [6], min_length=1,
+        description=f"robot counts (T and D included), each 2..{MAX_POPULATION}")
     arena: ArenaConfig = Field(default_factory=ArenaConfig)
     robot: RobotConfig = Field(default_factory=RobotConfig)
     medium: MediumConfig = Field(default_factory=MediumConfig)
