@@ -1,0 +1,257 @@
+"""run_experiment.py end to end: real processes over DDS, real bags read by independent readers."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+
+from swarm_nav.core.roster import roster_from_dicts
+from swarm_nav.experiment.config import load_experiment
+from swarm_nav.experiment.inprocess import run_trial
+
+REPO = Path(__file__).resolve().parents[2]
+RUN = [sys.executable, str(REPO / "run_experiment.py")]
+
+
+def run(args: list[str], timeout: float = 600, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([*RUN, *args], capture_output=True, text=True, timeout=timeout,
+                          cwd=REPO, **kw)
+
+
+def start(args: list[str]) -> subprocess.Popen:
+    return subprocess.Popen([*RUN, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, cwd=REPO)
+
+
+def trial_dirs(out: Path) -> list[Path]:
+    return sorted(p for p in (out / "trials").iterdir() if p.is_dir())
+
+
+def children_of(out: Path) -> list[int]:
+    """Live processes started for this run (their command lines name its params files)."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+            state = (entry / "stat").read_text().split()[2]
+        except OSError:
+            continue
+        if str(out) in cmdline and "swarm_nav.nodes" in cmdline and state != "Z":
+            pids.append(int(entry.name))
+    return pids
+
+
+def wait_for_first_tick(out: Path, timeout: float = 60) -> Path:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for log in out.glob("trials/*/logs/world.log"):
+            if "tick 0 after" in log.read_text():
+                return log.parents[1]
+        time.sleep(0.1)
+    raise AssertionError("no trial reached tick 0")
+
+
+def read_topic(bag: Path, topic: str) -> list:
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == topic]
+        return [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(conns)]
+
+
+def poses_from_bag(bag: Path) -> np.ndarray:
+    states = read_topic(bag, "/world/state")
+    ticks = [s.tick for s in states]
+    assert ticks == list(range(len(ticks))), "a /world/state tick is missing or repeated"
+    return np.array([[(r.pose.x, r.pose.y, r.pose.theta) for r in s.robots] for s in states])
+
+
+# --- the default experiment -------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    out = tmp_path_factory.mktemp("default") / "run"
+    result = run(["--out", str(out), "--quiet"])
+    return out, result
+
+
+def test_default_config_end_to_end(default_run) -> None:
+    out, result = default_run
+    assert result.returncode == 0, result.stderr
+    assert f"results: {out.resolve()}" in result.stdout
+    (trial,) = trial_dirs(out)
+    data = json.loads((trial / "trial.json").read_text())
+    assert data["algorithm"] == "cardinality" and data["population"] == 6
+    assert data["outcome"] in ("reached", "timeout")
+    assert data["config_digest"] == load_experiment().digest
+    assert {r["id"] for r in data["robots"]} == set(range(6))
+    assert all(r["pid"] > 0 and r["exit_code"] == 0 for r in data["robots"])
+    assert data["problems"] == [] and data["unresponsive"] == []
+    assert data["dropped_messages"]["robots_total"] == 0
+    if data["outcome"] == "reached":
+        assert data["time_to_target_s"] == data["sim_duration_s"] > 0
+    assert data["events"][0]["kind"] == "TRIAL_STARTED"
+    assert data["events"][-1]["kind"] in ("TARGET_REACHED", "TIMEOUT")
+    with open(out / "summary.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["trial_id"] for r in rows] == [data["trial_id"]]
+    assert rows[0]["outcome"] == data["outcome"]
+    assert "cardinality" in result.stdout and "success" in result.stdout
+
+
+@pytest.mark.parametrize("target", ["directory", "file"])
+def test_default_bag_decodes_with_rosbags(default_run, target: str) -> None:
+    out, _ = default_run
+    (trial,) = trial_dirs(out)
+    data = json.loads((trial / "trial.json").read_text())
+    bag = trial / "bag"
+    assert (bag / "metadata.yaml").is_file() and (bag / "bag_0.mcap").is_file()
+    path = bag if target == "directory" else bag / "bag_0.mcap"
+    with AnyReader([path]) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        # A full schema for every type: rosbags could not deserialize without one.
+        assert all(c.msgdef.data for c in reader.connections)
+    assert types["/swarm/tx"] == "swarm_nav_msgs/msg/NavMessage"
+    senders = {m.sender_id for m in read_topic(path, "/swarm/tx")}
+    assert senders == {r["id"] for r in data["robots"]}
+    # /world/state for every tick: 0 .. the final tick.
+    ticks = [m.tick for m in read_topic(path, "/world/state")]
+    assert ticks == list(range(data["ticks"] + 1))
+    events = [m.kind for m in read_topic(path, "/experiment/events")]
+    assert len(events) == len(data["events"])
+
+
+# --- determinism ------------------------------------------------------------------------------
+
+SHORT = ["--set", "timing.time_limit_s=40", "--set", "seed=7", "--quiet"]
+
+
+def test_same_trial_twice_and_under_load_and_in_process_give_one_trajectory(tmp_path) -> None:
+    first = run(["--out", str(tmp_path / "a"), *SHORT])
+    assert first.returncode == 0, first.stderr
+    burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+               for _ in range(os.cpu_count() or 2)]
+    try:
+        loaded = run(["--out", str(tmp_path / "b"), *SHORT])
+    finally:
+        for b in burners:
+            b.kill()
+            b.wait()
+    assert loaded.returncode == 0, loaded.stderr
+    (ta,), (tb,) = trial_dirs(tmp_path / "a"), trial_dirs(tmp_path / "b")
+    a, b = poses_from_bag(ta / "bag"), poses_from_bag(tb / "bag")
+    assert np.array_equal(a, b)  # bit for bit, every robot, every tick
+    data = json.loads((ta / "trial.json").read_text())
+    experiment = load_experiment(None, ["timing.time_limit_s=40", "seed=7"])
+    oracle = run_trial(experiment.world_params(), experiment.controller_params("cardinality"),
+                       roster_from_dicts(data["roster"]), data["seed"])
+    assert oracle.outcome == data["outcome"] and oracle.ticks == data["ticks"]
+    assert np.array_equal(oracle.poses, a)
+    # The trajectory is not trivially constant: D moved.
+    assert np.ptp(a[:, 1, 0]) > 0.1
+
+
+# --- interruption and failures ----------------------------------------------------------------
+
+def test_sigint_leaves_no_child_and_a_readable_bag(tmp_path) -> None:
+    out = tmp_path / "run"
+    proc = start(["--out", str(out), "--set", "timing.time_limit_s=3000", "--quiet",
+                  "--set", "algorithms=[random_walk]"])
+    try:
+        trial = wait_for_first_tick(out)
+        time.sleep(2.0)
+        assert children_of(out)
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, proc.stderr.read()
+    deadline = time.monotonic() + 10
+    while children_of(out) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert children_of(out) == []
+    data = json.loads((trial / "trial.json").read_text())
+    assert data["outcome"] == "error" and any("interrupted" in p for p in data["problems"])
+    ticks = [m.tick for m in read_topic(trial / "bag", "/world/state")]
+    assert len(ticks) > 10 and ticks == list(range(len(ticks)))
+
+
+def test_killed_robot_is_reported_and_trial_ends_by_referee(tmp_path) -> None:
+    out = tmp_path / "run"
+    proc = start(["--out", str(out), "--quiet", "--set", "timing.time_limit_s=60",
+                  "--set", "runtime.unresponsive_timeout_s=2", "--set",
+                  "algorithms=[random_walk]"])
+    try:
+        trial = wait_for_first_tick(out)
+        victim = next(pid for pid in children_of(out)
+                      if "robot_id:=3 " in Path(f"/proc/{pid}/cmdline").read_bytes()
+                      .replace(b"\0", b" ").decode())
+        os.kill(victim, signal.SIGKILL)
+        proc.wait(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, proc.stderr.read()
+    data = json.loads((trial / "trial.json").read_text())
+    robot3 = next(r for r in data["robots"] if r["id"] == 3)
+    assert robot3["pid"] == victim and robot3["exited_early"] and robot3["exit_code"] == -9
+    assert any("robot:3" in p and "exited" in p for p in data["problems"])
+    assert data["unresponsive"] == [3]
+    assert [e["robot_id"] for e in data["events"] if e["kind"] == "ROBOT_UNRESPONSIVE"] == [3]
+    assert data["outcome"] in ("reached", "timeout")  # the referee ended it
+    assert data["events"][-1]["kind"] in ("TARGET_REACHED", "TIMEOUT")
+
+
+def test_parallel_trials_do_not_see_each_other(tmp_path) -> None:
+    out = tmp_path / "run"
+    result = run(["--out", str(out), "--jobs", "2", "--quiet", "--set", "populations=[3,5]",
+                  "--set", "timing.time_limit_s=20", "--set", "algorithms=[random_walk]"])
+    assert result.returncode == 0, result.stderr
+    trials = trial_dirs(out)
+    assert len(trials) == 2
+    for trial in trials:
+        data = json.loads((trial / "trial.json").read_text())
+        ids = {r["id"] for r in data["robots"]}
+        with AnyReader([trial / "bag"]) as reader:
+            topics = {c.topic for c in reader.connections}
+        namespaces = {t.split("/")[1] for t in topics if t.startswith("/robot_")}
+        assert namespaces == {f"robot_{i:02d}" for i in ids}
+        assert {m.sender_id for m in read_topic(trial / "bag", "/swarm/tx")} == ids
+        assert len(read_topic(trial / "bag", "/world/state")[0].robots) == len(ids)
+
+
+# --- bad configuration ------------------------------------------------------------------------
+
+BAD_CLI = [
+    (["--set", "medium.ir_range_m=-1"], "medium.ir_range_m"),
+    (["--set", "medium.nosuchkey=1"], "medium.nosuchkey"),
+    (["--set", "populations=[1]"], "populations"),
+    (["--set", "algorithms=[teleport]"], "algorithms.0"),
+    (["--set", "timing.time_limit_s=abc"], "timing.time_limit_s"),
+    (["--set", "arena.side_m=0.2"], "populations"),
+    (["--config", "/nonexistent/exp.yaml"], "/nonexistent/exp.yaml"),
+    (["--set", "noequals"], "noequals"),
+    (["--jobs", "0"], "--jobs"),
+]
+
+
+@pytest.mark.parametrize(("args", "key"), BAD_CLI, ids=[k for _, k in BAD_CLI])
+def test_bad_config_exits_2_naming_the_key_and_starts_nothing(tmp_path, args, key) -> None:
+    out = tmp_path / "never"
+    result = run(["--out", str(out), *args], timeout=60)
+    assert result.returncode == 2, result.stdout + result.stderr
+    # One line says what is wrong and names the key (argparse puts its usage lines above it).
+    errors = [line for line in result.stderr.splitlines() if "error" in line]
+    assert len(errors) == 1 and key in errors[0], result.stderr
+    assert not out.exists()
