@@ -58,12 +58,19 @@ DROP_REASONS = (
 _ROLE_VALUES = frozenset(int(r) for r in Role)
 
 
+# Every reception of every tick passes these checks: the exact-type test comes first because
+# it is what decoded messages carry, and it is several times cheaper than the ABC checks.
+
 def _is_int(value: Any) -> bool:
     # bool is an int subclass in Python, but True is not a robot id.
+    if type(value) is int:
+        return True
     return isinstance(value, numbers.Integral) and not isinstance(value, bool)
 
 
 def _is_finite_real(value: Any) -> bool:
+    if type(value) is float:
+        return math.isfinite(value)
     return (
         isinstance(value, numbers.Real)
         and not isinstance(value, bool)
@@ -73,6 +80,8 @@ def _is_finite_real(value: Any) -> bool:
 
 def _is_set_flag(value: Any) -> bool:
     # A ROS bool arrives as bool; numpy bools and 0/1 ints come from arrays and drivers.
+    if value is True:
+        return True
     return isinstance(value, (bool, np.bool_, numbers.Integral)) and bool(value) and value == 1
 
 

@@ -28,7 +28,7 @@ from swarm_nav.core import types as t
 from swarm_nav.core.params import ControllerParams, ProximityParams, RobotPhysicsParams
 from swarm_nav.core.seeding import robot_rng
 from swarm_nav.core.validation import DropCounter
-from swarm_nav.nodes import convert
+from swarm_nav.nodes import cdr
 from swarm_nav.nodes.drain import DrainLoop, Interrupted, lockstep_node_options
 from swarm_nav.nodes.ros_params import declare, declare_dataclass
 
@@ -60,34 +60,40 @@ class RobotNode(Node):
             limits, proximity.angles_deg)
         self.drops = DropCounter()
         self.last_tick = -1
-        self.last_answer: tuple[NavMessage, TwistStamped] | None = None
+        self.last_answer: tuple[bytes, bytes] | None = None
         self.ticks = 0
         self._reported_drops = 0
 
         self.tx_pub = self.create_publisher(NavMessage, "/swarm/tx", QOS)
         self.cmd_pub = self.create_publisher(TwistStamped, "cmd_vel", QOS)
-        self.create_subscription(SensorFrame, "sensors", self._on_frame, QOS)
+        # Frames in and answers out travel as CDR bytes (nodes/cdr.py): about 10x cheaper than
+        # building rclpy message objects, on the critical path of every tick.
+        self.create_subscription(SensorFrame, "sensors", self._on_frame, QOS, raw=True)
         self.loop = DrainLoop(self)
         self.get_logger().info(
             f"robot {self.robot_id} role {self.role.name} algorithm "
             f"{self.controller_params.algorithm}")
 
-    def _on_frame(self, msg: SensorFrame) -> None:
-        if msg.robot_id != self.robot_id:
-            self.drops.add("frame_for_other_robot")
+    def _on_frame(self, data: bytes) -> None:
+        try:
+            tick, robot_id, stamp_ns = cdr.peek_sensor_frame(data)
+            if robot_id != self.robot_id:
+                self.drops.add("frame_for_other_robot")
+                return
+            if tick < self.last_tick:
+                return  # a stale resend: already answered
+            if tick == self.last_tick and self.last_answer is not None:
+                nav, cmd = self.last_answer  # the world did not get our answer: say it again
+            else:
+                frame = cdr.decode_sensor_frame(data, self.robot_id, self.drops)
+                output = self.controller.step(frame, self.dt_s)
+                nav = cdr.encode_nav(output.message, stamp_ns)
+                cmd = cdr.encode_twist_stamped(output.command, self.robot_id, stamp_ns)
+                self.last_tick, self.last_answer = tick, (nav, cmd)
+                self.ticks += 1
+        except cdr.CdrError:
+            self.drops.add("malformed_frame")
             return
-        if msg.tick < self.last_tick:
-            return  # a stale resend: already answered
-        if msg.tick == self.last_tick and self.last_answer is not None:
-            nav, cmd = self.last_answer  # the world did not get our answer: say it again
-        else:
-            frame = convert.msg_to_sensor_frame(msg, self.robot_id, self.drops)
-            output = self.controller.step(frame, self.dt_s)
-            stamp = msg.header.stamp
-            nav = convert.nav_to_msg(output.message, stamp)
-            cmd = convert.command_to_msg(output.command, self.robot_id, stamp)
-            self.last_tick, self.last_answer = msg.tick, (nav, cmd)
-            self.ticks += 1
         self.tx_pub.publish(nav)
         self.cmd_pub.publish(cmd)
         if self.drops.total != self._reported_drops:

@@ -34,7 +34,7 @@ from swarm_nav.core import types as t
 from swarm_nav.core.params import WorldParams
 from swarm_nav.core.roster import roster_from_dicts
 from swarm_nav.core.validation import DropCounter
-from swarm_nav.nodes import convert
+from swarm_nav.nodes import cdr, convert
 from swarm_nav.nodes.drain import DrainLoop, Interrupted, lockstep_node_options
 from swarm_nav.nodes.ros_params import declare, declare_dataclass
 from swarm_nav.world.world import World, validate_roster
@@ -108,11 +108,11 @@ class WorldNode(Node):
         # Replies of the tick being waited for, keyed by robot id.
         self.pending_tx: dict[int, t.NavPayload] = {}
         self.pending_cmd: dict[int, t.VelocityCommand] = {}
-        self.create_subscription(NavMessage, TX_TOPIC, self._on_tx, DATA_QOS)
+        self.create_subscription(NavMessage, TX_TOPIC, self._on_tx, DATA_QOS, raw=True)
         for rid in self.ids:
             self.create_subscription(
                 TwistStamped, f"{t.robot_namespace(rid)}/cmd_vel",
-                lambda msg, rid=rid: self._on_cmd(rid, msg), DATA_QOS)
+                lambda data, rid=rid: self._on_cmd(rid, data), DATA_QOS, raw=True)
         self.loop = DrainLoop(self)
         self.wall_start = time.monotonic()
         self.first_tick_wall: float | None = None
@@ -140,8 +140,11 @@ class WorldNode(Node):
 
     # --- inbound ------------------------------------------------------------------------------
 
-    def _on_tx(self, msg: NavMessage) -> None:
-        payload = convert.msg_to_nav(msg)
+    # The per-tick messages travel as CDR bytes through nodes/cdr.py: building rclpy message
+    # objects cost about 1 ms of the world's time per tick at 12 robots, the codec 0.06 ms.
+
+    def _on_tx(self, data: bytes) -> None:
+        payload = cdr.decode_nav(data)
         if isinstance(payload, str):
             self.drops.add(payload)
         elif payload.sender_id not in self.sensor_pubs:
@@ -151,11 +154,15 @@ class WorldNode(Node):
         elif payload.tick > self.world.tick:
             self.drops.add("future_tick")  # nobody can answer a tick not yet published
 
-    def _on_cmd(self, robot_id: int, msg: TwistStamped) -> None:
-        tick, rest = divmod(convert.stamp_ns(msg.header.stamp), self.period_ns)
-        command = convert.msg_to_command(msg)
-        if isinstance(command, str) or rest:
-            self.drops.add("bad_twist" if isinstance(command, str) else "bad_stamp")
+    def _on_cmd(self, robot_id: int, data: bytes) -> None:
+        decoded = cdr.decode_twist_stamped(data)
+        if isinstance(decoded, str):
+            self.drops.add(decoded)
+            return
+        stamp, command = decoded
+        tick, rest = divmod(stamp, self.period_ns)
+        if rest:
+            self.drops.add("bad_stamp")
         elif tick == self.world.tick:
             self.pending_cmd[robot_id] = command
         elif tick > self.world.tick:
@@ -165,10 +172,10 @@ class WorldNode(Node):
 
     def _publish_tick(self, frames: dict[int, t.SensorFrame], snapshot: t.WorldSnapshot) -> None:
         tick = self.world.tick
-        self.clock_pub.publish(Clock(clock=convert.tick_stamp(tick, self.period_ns)))
-        self.state_pub.publish(convert.snapshot_to_msg(snapshot, self.period_ns))
+        self.clock_pub.publish(cdr.encode_clock(tick * self.period_ns))
+        self.state_pub.publish(cdr.encode_world_state(snapshot, self.period_ns))
         for rid, frame in frames.items():
-            self.sensor_pubs[rid].publish(convert.sensor_frame_to_msg(frame, self.period_ns))
+            self.sensor_pubs[rid].publish(cdr.encode_sensor_frame(frame, self.period_ns))
         if self.markers_every_ticks > 0 and tick % self.markers_every_ticks == 0:
             self.markers_pub.publish(self._markers(snapshot))
 
@@ -281,7 +288,7 @@ class WorldNode(Node):
                 for rid in waiting:
                     if rid in frames:
                         self.sensor_pubs[rid].publish(
-                            convert.sensor_frame_to_msg(frames[rid], self.period_ns))
+                            cdr.encode_sensor_frame(frames[rid], self.period_ns))
                 last_send = now
             self.loop.spin_once(min(self.resend_period_s, 0.5))
         live = set(self.world.responsive_ids)
