@@ -28,7 +28,8 @@ setup: $(VENV)/.stamp-swarm_nav
 
 $(VENV)/.python-$(PYVER):
 	@case "$(PYVER)" in 3.10|3.11|3.12|3.13) ;; \
-	  *) echo "make setup: step 'python' failed: '$(PYTHON)' is Python '$(PYVER)'; need 3.10 to 3.13 (make setup PYTHON=python3.12)" >&2; exit 1;; esac
+	  "") echo "make setup: step 'python' failed: '$(PYTHON)' does not run (not on PATH?)" >&2; exit 1;; \
+	  *) echo "make setup: step 'python' failed: '$(PYTHON)' is Python $(PYVER); need 3.10 to 3.13 (make setup PYTHON=python3.12)" >&2; exit 1;; esac
 	@echo "[setup] virtualenv $(VENV) with Python $(PYVER)"
 	@rm -rf $(VENV)
 	@$(PYTHON) -m venv $(VENV) || $(call fail,virtualenv)
@@ -84,3 +85,7 @@ clean:
 
 distclean: clean
 	rm -rf $(VENV) *.egg-info
+
+# Benchmarks print numbers and write bench/results.json; they are not tests.
+bench: setup
+	$(PY) bench/run_bench.py

@@ -1,0 +1,199 @@
+"""swarm_nav benchmarks: real-time factor, start-up, shutdown, memory, scaling with robot count.
+
+    python bench/run_bench.py [--robots 3 6 12 24] [--runs 3] [--sim-s 60] [--out FILE]
+
+Each figure is over --runs full trials (one process per robot, recording on, run by
+run_experiment.py exactly as a user runs it), reported as median and [min, max]:
+- lockstep real-time factor: sim seconds per wall second between tick 0 and the referee's end;
+- start-up: orchestrator launch to tick 0; shutdown: the world's exit to the last child reaped;
+- peak RSS (VmHWM) of a robot process, the world and the recorder, sampled from /proc;
+- messages per second through the world node: (2 replies + 1 frame) per robot per tick,
+  plus /clock and /world/state;
+- the in-process runner (no middleware) on the same trial as the upper reference, and the
+  ratio between the two;
+- world compute per tick (physics, proximity, IR medium, referee) from bench/world_step.py.
+The benchmarks are not tests: nothing here asserts; it prints and writes numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from swarm_nav.core.roster import roster_from_dicts  # noqa: E402
+from swarm_nav.experiment.config import load_experiment  # noqa: E402
+from swarm_nav.experiment.inprocess import run_trial  # noqa: E402
+
+TARGETS = {"rtf_12": 30.0, "rtf_24": 15.0, "world_tick_ms_12": 0.3, "inprocess_rtf_12": 500.0,
+           "startup_s_12": 3.0, "robot_rss_mb": 80.0}
+
+
+def version(dist: str) -> str:
+    try:
+        return importlib.metadata.version(dist)
+    except importlib.metadata.PackageNotFoundError:
+        return "?"
+
+
+def machine() -> dict:
+    return {
+        "nproc": os.cpu_count(), "python": platform.python_version(),
+        "platform": platform.platform(), "rclpy": version("ros-jazzy-rclpy"),
+        "pymunk": version("pymunk"), "numpy": version("numpy"),
+        "rmw": os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp"),
+    }
+
+
+class RssSampler(threading.Thread):
+    """Peak resident set (VmHWM) of each swarm_nav node process of one run directory."""
+
+    def __init__(self, marker: str) -> None:
+        super().__init__(daemon=True)
+        self.marker = marker
+        self.peak_kb: dict[str, list[int]] = {"robot": [], "world": [], "recorder": []}
+        self._seen: dict[int, tuple[str, int]] = {}
+        self.stop = threading.Event()
+
+    def run(self) -> None:
+        while not self.stop.is_set():
+            for entry in Path("/proc").iterdir():
+                if not entry.name.isdigit():
+                    continue
+                try:
+                    cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+                    if self.marker not in cmd or "swarm_nav.nodes." not in cmd:
+                        continue
+                    status = (entry / "status").read_text()
+                except OSError:
+                    continue
+                kind = cmd.split("swarm_nav.nodes.")[1].split("_node")[0]
+                hwm = next((int(line.split()[1]) for line in status.splitlines()
+                            if line.startswith("VmHWM:")), 0)
+                self._seen[int(entry.name)] = (kind, max(hwm, self._seen.get(
+                    int(entry.name), ("", 0))[1]))
+            time.sleep(0.25)
+
+    def result(self) -> dict[str, float]:
+        by_kind: dict[str, list[int]] = {}
+        for kind, kb in self._seen.values():
+            by_kind.setdefault(kind, []).append(kb)
+        return {kind: max(v) / 1024 for kind, v in by_kind.items()}
+
+
+def one_trial(robots: int, sim_s: float, seed: int, work: Path) -> dict:
+    out = work / f"n{robots:02d}-s{seed}"
+    overrides = [f"populations=[{robots}]", f"timing.time_limit_s={sim_s}", f"seed={seed}",
+                 "algorithms=[cardinality]"]
+    sampler = RssSampler(str(out))
+    sampler.start()
+    cmd = [sys.executable, str(REPO / "run_experiment.py"), "--out", str(out), "--quiet"]
+    for o in overrides:
+        cmd += ["--set", o]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=1800)
+    sampler.stop.set()
+    sampler.join()
+    if proc.returncode != 0:
+        raise RuntimeError(f"run_experiment failed: {proc.stderr[-2000:]}")
+    (trial,) = sorted((out / "trials").iterdir())
+    data = json.loads((trial / "trial.json").read_text())
+    experiment = load_experiment(None, overrides)
+    t0 = time.perf_counter()
+    oracle = run_trial(experiment.world_params(), experiment.controller_params("cardinality"),
+                       roster_from_dicts(data["roster"]), data["seed"])
+    inproc_wall = time.perf_counter() - t0
+    ticks = data["ticks"]
+    wall_run = data["wall_run_s"]
+    return {
+        "robots": robots, "seed": seed, "outcome": data["outcome"], "ticks": ticks,
+        "sim_s": data["sim_duration_s"], "rtf": data["real_time_factor"],
+        "startup_s": data["startup_s"], "shutdown_s": data.get("shutdown_s"),
+        "world_msgs_per_s": (3 * robots + 2) * ticks / wall_run if wall_run else None,
+        "inprocess_rtf": oracle.sim_time_s / inproc_wall,
+        "rss_mb": sampler.result(),
+    }
+
+
+def world_tick_ms(robots: int, seed: int) -> float:
+    sys.path.insert(0, str(REPO / "bench"))
+    import world_step  # the world-only benchmark beside this file
+
+    return world_step.bench(robots, ticks=400, seed=seed)
+
+
+def summary(values: list[float]) -> dict:
+    values = [v for v in values if v is not None]
+    if not values:
+        return {"median": None, "min": None, "max": None, "n": 0}
+    return {"median": statistics.median(values), "min": min(values), "max": max(values),
+            "n": len(values)}
+
+
+def fmt(s: dict, digits: int = 1) -> str:
+    if s["median"] is None:
+        return "-"
+    return f"{s['median']:.{digits}f} [{s['min']:.{digits}f}, {s['max']:.{digits}f}]"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--robots", type=int, nargs="+", default=[3, 6, 12, 24])
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--sim-s", type=float, default=60.0)
+    parser.add_argument("--out", type=Path, default=REPO / "bench" / "results.json")
+    args = parser.parse_args()
+    rows = {}
+    with tempfile.TemporaryDirectory(prefix="swarm_nav_bench_") as tmp:
+        for n in args.robots:
+            runs = [one_trial(n, args.sim_s, seed, Path(tmp)) for seed in range(1, args.runs + 1)]
+            row = {key: summary([r[key] for r in runs])
+                   for key in ("rtf", "startup_s", "shutdown_s", "world_msgs_per_s",
+                               "inprocess_rtf")}
+            row["ratio_inprocess_to_ros"] = summary(
+                [r["inprocess_rtf"] / r["rtf"] for r in runs if r["rtf"]])
+            for kind in ("robot", "world", "recorder"):
+                row[f"rss_{kind}_mb"] = summary([r["rss_mb"].get(kind) for r in runs])
+            row["world_tick_ms"] = summary([world_tick_ms(n, 7 + k) for k in range(args.runs)])
+            row["runs"] = runs
+            rows[n] = row
+            print(f"{n} robots done: RTF {fmt(row['rtf'])}", file=sys.stderr)
+    result = {"machine": machine(), "targets": TARGETS, "sim_s": args.sim_s, "rows": rows}
+    args.out.write_text(json.dumps(result, indent=2))
+    m = result["machine"]
+    print(f"machine: {m['nproc']} cores, Python {m['python']}, rclpy {m['rclpy']}, "
+          f"pymunk {m['pymunk']}, {m['rmw']}; {args.runs} runs of {args.sim_s:g} s sim each; "
+          f"median [min, max]")
+    header = (f"{'robots':>6} | {'RTF (x)':>20} | {'start-up (s)':>18} | {'shutdown (s)':>18} | "
+              f"{'in-process RTF':>22} | {'ratio':>6} | {'world ms/tick':>20} | "
+              f"{'world msg/s':>8} | RSS MB robot/world/recorder")
+    print(header)
+    print("-" * len(header))
+    for n, row in rows.items():
+        def rss(kind: str, row: dict = row) -> str:
+            value = row[f"rss_{kind}_mb"]["median"]
+            return "-" if value is None else f"{value:.0f}"
+
+        print(f"{n:>6} | {fmt(row['rtf']):>20} | {fmt(row['startup_s'], 2):>18} | "
+              f"{fmt(row['shutdown_s'], 2):>18} | {fmt(row['inprocess_rtf'], 0):>22} | "
+              f"{row['ratio_inprocess_to_ros']['median'] or 0:6.1f} | "
+              f"{fmt(row['world_tick_ms'], 3):>20} | {row['world_msgs_per_s']['median'] or 0:8.0f}"
+              f" | {rss('robot')}/{rss('world')}/{rss('recorder')}")
+    print(f"targets: {TARGETS}")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
