@@ -21,6 +21,9 @@ from swarm_nav.experiment import supervisor
 from swarm_nav.experiment.domains import acquire_domain, isolated_ros_env
 
 WORLD_SECTIONS = ("arena", "robot", "medium", "proximity", "timing")
+# Present only while the trial's processes run: where tools (swarm-nav topics --trial DIR) find
+# the trial's ROS domain.
+RUNNING_FILE = "running.json"
 
 
 @dataclass(frozen=True)
@@ -120,6 +123,9 @@ def run_trial_processes(
     lease = acquire_domain()
     env = isolated_ros_env(lease.domain_id)
     env["ROS_LOG_DIR"] = str(logs / "ros")  # never ~/.ros: everything stays in the run dir
+    running = trial_dir / RUNNING_FILE
+    _write_json(running, {"trial_id": spec.trial_id, "ros_domain_id": lease.domain_id,
+                          "pid": os.getpid(), "started_unix_s": time.time()})
     children: list[supervisor.Child] = []
     problems: list[str] = []
     launch_wall = time.time()
@@ -168,8 +174,27 @@ def run_trial_processes(
         for group in ([world] if world else [], robots, [recorder] if recorder else []):
             for killed in supervisor.stop(group, options.shutdown_timeout_s):
                 problems.append(f"{killed.name} (pid {killed.pid}) had to be killed")
+        running.unlink(missing_ok=True)
         lease.release()
     return _write_result(spec, trial_dir, options, children, problems, status, launch_wall)
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+
+
+def _d_path_length_m(bag: Path, ticks: int | None) -> float | None:
+    """D's path length from the recorded /world/state, None unless the bag holds every tick
+    0..ticks: no number rather than a wrong one (no bag, a killed recorder, lost messages)."""
+    from swarm_nav.analysis.metrics import metrics_from_bag  # mcap and numpy only, no rclpy
+
+    try:
+        metrics = metrics_from_bag(bag)
+    except Exception:  # no bag, or a torn one
+        return None
+    return metrics.d_path_length_m if metrics.states_complete and metrics.ticks == ticks else None
 
 
 def _write_result(spec, trial_dir, options, children, problems, status, launch_wall) -> dict:
@@ -202,6 +227,8 @@ def _write_result(spec, trial_dir, options, children, problems, status, launch_w
         "seed": spec.seed,
         "outcome": outcome,
         "time_to_target_s": sim_s if outcome == "reached" else None,
+        "d_path_length_m": (_d_path_length_m(trial_dir / "bag", world_result.get("ticks"))
+                            if options.record else None),
         "sim_duration_s": sim_s,
         "ticks": world_result.get("ticks"),
         "wall_duration_s": ended - launch_wall,
@@ -223,7 +250,5 @@ def _write_result(spec, trial_dir, options, children, problems, status, launch_w
         },
         "problems": problems,
     }
-    tmp = trial_dir / "trial.json.tmp"
-    tmp.write_text(json.dumps(result, indent=2))
-    os.replace(tmp, trial_dir / "trial.json")
+    _write_json(trial_dir / "trial.json", result)
     return result

@@ -1,0 +1,281 @@
+"""Trial metrics recomputed from a bag: what the world published, decoded without rclpy.
+
+Messages come from the project's reader (`swarm_nav.record.reader.read_bag`); their CDR bytes
+are decoded with `mcap_ros2`'s dynamic decoder, built from the message definitions the bag
+itself carries (the MCAP schema records), so a bag decodes on a machine where its message
+packages are not installed.
+
+- `time_to_target_s`: the sim time (header.stamp) of the TARGET_REACHED TrialEvent, or None.
+- `d_path_length_m`: the length of the D-robot's path, the sum of the straight segments between
+  its positions on consecutive /world/state ticks (one sample per control period, after the
+  physics substeps: the path the world reported, not the substep-level one).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.reader import make_reader
+from mcap.records import Schema
+from mcap.stream_reader import StreamReader
+from mcap_ros2.decoder import DecoderFactory
+
+from swarm_nav.core.types import EventKind, Role
+from swarm_nav.record.reader import BagMessage, read_bag
+
+STATE_TOPIC = "/world/state"
+EVENTS_TOPIC = "/experiment/events"
+CLOCK_TOPIC = "/clock"
+OUTCOMES = {EventKind.TARGET_REACHED: "reached", EventKind.TIMEOUT: "timeout",
+            EventKind.TRIAL_ABORTED: "aborted"}
+
+
+def stamp_s(stamp: Any) -> float:
+    """A builtin_interfaces/Time as seconds."""
+    return (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) / 1e9
+
+
+# -- decoding -----------------------------------------------------------------------------------
+
+def mcap_files(bag: str | os.PathLike[str]) -> list[Path]:
+    path = Path(bag)
+    if path.is_file():
+        return [path]
+    if not path.is_dir():
+        raise FileNotFoundError(f"no bag at {path}")
+    return sorted(path.glob("*.mcap"))
+
+
+def bag_schemas(bag: str | os.PathLike[str]) -> dict[str, Schema]:
+    """The schema record (type name -> definition) of every type in the bag's files.
+
+    Complete files answer from their summary; a torn file (killed recorder) is streamed up to
+    the first unreadable record.
+    """
+    schemas: dict[str, Schema] = {}
+    for file in mcap_files(bag):
+        with open(file, "rb") as f:
+            try:
+                summary = make_reader(f).get_summary()
+            except Exception:  # a torn file fails in several ways; stream it instead
+                summary = None
+            if summary is not None:
+                for schema in summary.schemas.values():
+                    schemas.setdefault(schema.name, schema)
+                continue
+            f.seek(0)
+            records = StreamReader(f, validate_crcs=True).records
+            while True:
+                try:
+                    record = next(records)
+                except StopIteration:
+                    break
+                except Exception:  # the torn tail: what came before is whole
+                    break
+                if isinstance(record, Schema):
+                    schemas.setdefault(record.name, record)
+    return schemas
+
+
+class BagDecoder:
+    """CDR bytes of a bag's messages -> objects with the message's fields as attributes."""
+
+    def __init__(self, schemas: dict[str, Schema]) -> None:
+        self._schemas = schemas
+        self._factory = DecoderFactory()
+        self._decoders: dict[str, Any] = {}
+
+    @classmethod
+    def for_bag(cls, bag: str | os.PathLike[str]) -> BagDecoder:
+        return cls(bag_schemas(bag))
+
+    def decode(self, type_name: str, data: bytes) -> Any:
+        decoder = self._decoders.get(type_name)
+        if decoder is None:
+            schema = self._schemas.get(type_name)
+            if schema is None:
+                raise KeyError(f"the bag has no definition of {type_name}")
+            decoder = self._factory.decoder_for("cdr", schema)
+            if decoder is None:
+                raise KeyError(f"cannot decode {type_name} (schema encoding {schema.encoding})")
+            self._decoders[type_name] = decoder
+        return decoder(data)
+
+
+def iter_decoded(bag: str | os.PathLike[str], topics: Iterable[str],
+                 allow_incomplete: bool = False) -> Iterator[tuple[BagMessage, Any]]:
+    """(raw message, decoded object) of the given topics, in log-time order."""
+    decoder = BagDecoder.for_bag(bag)
+    for message in read_bag(bag, allow_incomplete=allow_incomplete, topics=set(topics)):
+        yield message, decoder.decode(message.type, message.data)
+
+
+# -- what a bag holds -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class EventRecord:
+    kind: EventKind
+    tick: int
+    sim_time_s: float
+    robot_id: int
+    detail: str
+
+
+@dataclass
+class Trajectory:
+    """Ground truth of a trial from /world/state, one row per tick.
+
+    xy[k, i] and theta[k, i] are robot robot_ids[i]'s pose at ticks[k] (NaN where a robot is
+    absent from that tick's state); links[k] is an (L, 2) array of (sender, receiver) ids.
+    """
+
+    ticks: np.ndarray
+    times_s: np.ndarray
+    robot_ids: tuple[int, ...]
+    roles: tuple[Role, ...]
+    xy: np.ndarray
+    theta: np.ndarray
+    responsive: np.ndarray
+    links: list[np.ndarray] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.ticks)
+
+    def index_of(self, robot_id: int) -> int:
+        return self.robot_ids.index(robot_id)
+
+    def ids_with_role(self, role: Role) -> list[int]:
+        return [rid for rid, r in zip(self.robot_ids, self.roles, strict=True) if r == role]
+
+    def tick_index_at(self, time_s: float | None) -> int:
+        """The last tick at or before `time_s` (None: the final tick)."""
+        if time_s is None or not len(self):
+            return len(self) - 1
+        k = int(np.searchsorted(self.times_s, time_s + 1e-9, side="right")) - 1
+        return max(0, min(k, len(self) - 1))
+
+
+def load_trajectory(bag: str | os.PathLike[str], allow_incomplete: bool = False) -> Trajectory:
+    """Every /world/state of the bag as arrays (a tick recorded twice counts once)."""
+    by_tick: dict[int, Any] = {}
+    for _, state in iter_decoded(bag, [STATE_TOPIC], allow_incomplete):
+        by_tick.setdefault(int(state.tick), state)
+    ticks = sorted(by_tick)
+    roles: dict[int, Role] = {}
+    for state in by_tick.values():
+        for r in state.robots:
+            roles.setdefault(int(r.robot_id), Role(int(r.role)))
+    ids = tuple(sorted(roles))
+    column = {rid: i for i, rid in enumerate(ids)}
+    xy = np.full((len(ticks), len(ids), 2), np.nan)
+    theta = np.full((len(ticks), len(ids)), np.nan)
+    responsive = np.zeros((len(ticks), len(ids)), dtype=bool)
+    times = np.zeros(len(ticks))
+    links: list[np.ndarray] = []
+    for k, tick in enumerate(ticks):
+        state = by_tick[tick]
+        times[k] = stamp_s(state.header.stamp)
+        for r in state.robots:
+            i = column[int(r.robot_id)]
+            xy[k, i] = (r.pose.x, r.pose.y)
+            theta[k, i] = r.pose.theta
+            responsive[k, i] = bool(r.responsive)
+        links.append(np.array([(lk.sender_id, lk.receiver_id) for lk in state.links],
+                              dtype=np.int64).reshape(-1, 2))
+    return Trajectory(np.array(ticks, dtype=np.int64), times, ids,
+                      tuple(roles[rid] for rid in ids), xy, theta, responsive, links)
+
+
+def load_events(bag: str | os.PathLike[str], allow_incomplete: bool = False) -> list[EventRecord]:
+    """The TrialEvents of the bag, in order (a late-joiner duplicate counts once)."""
+    seen: set[tuple[int, int, int]] = set()
+    events = []
+    for _, ev in iter_decoded(bag, [EVENTS_TOPIC], allow_incomplete):
+        key = (int(ev.kind), int(ev.tick), int(ev.robot_id))
+        if key in seen:
+            continue
+        seen.add(key)
+        events.append(EventRecord(EventKind(int(ev.kind)), int(ev.tick),
+                                  stamp_s(ev.header.stamp), int(ev.robot_id), str(ev.detail)))
+    return events
+
+
+def clock_span_s(bag: str | os.PathLike[str], allow_incomplete: bool = False
+                 ) -> tuple[float, float] | None:
+    """(first, last) recorded /clock time in seconds, or None without /clock."""
+    first = last = None
+    for _, clock in iter_decoded(bag, [CLOCK_TOPIC], allow_incomplete):
+        t = stamp_s(clock.clock)
+        first = t if first is None else min(first, t)
+        last = t if last is None else max(last, t)
+    return None if first is None else (first, last)
+
+
+# -- metrics ----------------------------------------------------------------------------------
+
+def path_length(xy: np.ndarray) -> float:
+    """Sum of the segment lengths of a (T, 2) polyline; samples with NaN are skipped."""
+    points = np.asarray(xy, dtype=float).reshape(-1, 2)
+    points = points[~np.isnan(points).any(axis=1)]
+    if len(points) < 2:
+        return 0.0
+    steps = np.diff(points, axis=0)
+    return math.fsum(np.hypot(steps[:, 0], steps[:, 1]).tolist())
+
+
+def time_to_target_s(events: Iterable[EventRecord]) -> float | None:
+    return next((e.sim_time_s for e in events if e.kind == EventKind.TARGET_REACHED), None)
+
+
+def outcome(events: Iterable[EventRecord]) -> str:
+    ended = next((e for e in events if e.kind in OUTCOMES), None)
+    return OUTCOMES[ended.kind] if ended else "error"
+
+
+def d_path_length_m(trajectory: Trajectory) -> float | None:
+    d_ids = trajectory.ids_with_role(Role.D)
+    if not d_ids or not len(trajectory):
+        return None
+    return path_length(trajectory.xy[:, trajectory.index_of(d_ids[0])])
+
+
+@dataclass(frozen=True)
+class BagMetrics:
+    outcome: str
+    time_to_target_s: float | None
+    d_path_length_m: float | None
+    ticks: int | None  # the last tick in /world/state
+    sim_duration_s: float | None  # its sim time
+    state_ticks: int = 0  # how many distinct ticks /world/state holds
+
+    @property
+    def states_complete(self) -> bool:
+        """/world/state holds every tick 0 .. ticks: the path is the whole path."""
+        return self.ticks is not None and self.state_ticks == self.ticks + 1
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"outcome": self.outcome, "time_to_target_s": self.time_to_target_s,
+                "d_path_length_m": self.d_path_length_m, "ticks": self.ticks,
+                "sim_duration_s": self.sim_duration_s}
+
+
+def metrics_from_bag(bag: str | os.PathLike[str], allow_incomplete: bool = False) -> BagMetrics:
+    """The metrics of the trial in `bag`. Check `states_complete` before trusting the path
+    length: a recorder that missed /world/state messages leaves segments out of it."""
+    trajectory = load_trajectory(bag, allow_incomplete)
+    events = load_events(bag, allow_incomplete)
+    last = len(trajectory) - 1
+    return BagMetrics(
+        outcome=outcome(events),
+        time_to_target_s=time_to_target_s(events),
+        d_path_length_m=d_path_length_m(trajectory),
+        ticks=int(trajectory.ticks[last]) if last >= 0 else None,
+        sim_duration_s=float(trajectory.times_s[last]) if last >= 0 else None,
+        state_ticks=len(trajectory),
+    )

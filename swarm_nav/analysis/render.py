@@ -1,0 +1,246 @@
+"""Pictures of one trial from its bag: the arena, every robot's trajectory coloured by role
+(T red, D blue, F grey), start (open circle) and current position (disc of the robot's radius),
+T and D labelled, and the IR links of one tick, as a PNG, or the whole run as an animated GIF.
+
+Everything comes from /world/state (metrics.load_trajectory); the arena size, robot radius and
+IR range come from the trial's params.yaml when the bag sits in a trial directory
+(`<trial>/bag/`), and the title from its trial.json. matplotlib's Agg canvas only: no display.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from matplotlib.animation import PillowWriter
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Rectangle
+
+from swarm_nav.analysis.metrics import Trajectory, load_trajectory
+from swarm_nav.core.types import Role
+
+ROLE_COLORS = {Role.T: "#d62020", Role.D: "#1f5fd6", Role.F: "#8a8a8a"}
+LINK_COLOR = "#1fa34a"
+DEFAULT_SIDE_M = 2.0
+DEFAULT_RADIUS_M = 0.037
+
+
+@dataclass(frozen=True)
+class TrialContext:
+    arena_side_m: float | None = None
+    robot_radius_m: float = DEFAULT_RADIUS_M
+    ir_range_m: float | None = None
+    title: str = ""
+
+
+def trial_dir_of(bag: str | os.PathLike[str]) -> Path | None:
+    """The trial directory holding this bag (`<trial>/bag/` or `<trial>/bag/x.mcap`), if any."""
+    path = Path(bag).resolve()
+    bag_dir = path if path.is_dir() else path.parent
+    for candidate in (bag_dir.parent, bag_dir):
+        if (candidate / "trial.json").is_file() or (candidate / "params.yaml").is_file():
+            return candidate
+    return None
+
+
+def trial_context(bag: str | os.PathLike[str]) -> TrialContext:
+    trial_dir = trial_dir_of(bag)
+    if trial_dir is None:
+        return TrialContext()
+    side = radius = ir_range = None
+    try:
+        world = yaml.safe_load((trial_dir / "params.yaml").read_text())["/world"]
+        params = world["ros__parameters"]
+        side = float(params["arena"]["side_m"])
+        radius = float(params["robot"]["radius_m"])
+        ir_range = float(params["medium"]["ir_range_m"])
+    except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError):
+        pass
+    title = ""
+    try:
+        trial = json.loads((trial_dir / "trial.json").read_text())
+        outcome = trial.get("outcome", "?")
+        if outcome == "reached" and trial.get("time_to_target_s") is not None:
+            outcome = f"reached T in {trial['time_to_target_s']:.1f} s"
+        title = (f"{trial.get('trial_id', trial_dir.name)}: {outcome} "
+                 f"({trial.get('algorithm', '?')}, {trial.get('population', '?')} robots)")
+    except (OSError, ValueError, TypeError):
+        title = trial_dir.name
+    return TrialContext(side, radius or DEFAULT_RADIUS_M, ir_range, title)
+
+
+def _arena_side(traj: Trajectory, ctx: TrialContext, radius: float) -> float:
+    if ctx.arena_side_m:
+        return ctx.arena_side_m
+    # Not known: the smallest 0.1 m step that holds every recorded position.
+    extent = float(np.nanmax(np.abs(traj.xy))) if np.isfinite(traj.xy).any() else 0.0
+    return max(DEFAULT_SIDE_M, math.ceil((2 * (extent + radius)) * 10) / 10)
+
+
+def _link_segments(traj: Trajectory, k: int) -> list[tuple[tuple[float, float], ...]]:
+    """One segment per linked pair of tick k (a link heard both ways is drawn once)."""
+    pairs = {tuple(sorted((int(s), int(r)))) for s, r in traj.links[k]} if traj.links else set()
+    segments = []
+    for a, b in sorted(pairs):
+        if a in traj.robot_ids and b in traj.robot_ids:
+            pa, pb = traj.xy[k, traj.index_of(a)], traj.xy[k, traj.index_of(b)]
+            if np.isfinite(pa).all() and np.isfinite(pb).all():
+                segments.append(((float(pa[0]), float(pa[1])), (float(pb[0]), float(pb[1]))))
+    return segments
+
+
+class _Scene:
+    """The artists of one picture, updatable tick by tick (the GIF reuses them)."""
+
+    def __init__(self, fig: Figure, traj: Trajectory, ctx: TrialContext,
+                 light: bool = False) -> None:
+        self.traj = traj
+        radius = ctx.robot_radius_m
+        side = _arena_side(traj, ctx, radius)
+        ax = fig.add_subplot(1, 1, 1)
+        self.ax = ax
+        half = side / 2
+        walls = Rectangle((-half, -half), side, side, fill=False, lw=2.0, ec="#333333")
+        ax.add_patch(walls)
+        pad = 0.04 * side
+        ax.set_xlim(-half - pad, half + pad)
+        ax.set_ylim(-half - pad, half + pad)
+        ax.set_aspect("equal")
+        if light:
+            # Animation frames: axes ticks and the legend cost most of the drawing time.
+            ax.set_axis_off()
+            ax.text(0.0, -half - pad / 2, f"arena {side:g} m x {side:g} m", ha="center",
+                    va="center", fontsize=7, color="#555555")
+        else:
+            ax.set_xlabel("x (m)")
+            ax.set_ylabel("y (m)")
+            ax.grid(True, lw=0.3, alpha=0.5)
+        self.title = ctx.title
+        self.heading = ax.set_title(ctx.title, fontsize=9)
+        self.links = LineCollection([], colors=LINK_COLOR, linewidths=1.2, alpha=0.75, zorder=2)
+        ax.add_collection(self.links)
+        if ctx.ir_range_m and traj.ids_with_role(Role.T):
+            t_xy = traj.xy[0, traj.index_of(traj.ids_with_role(Role.T)[0])]
+            reach = Circle((float(t_xy[0]), float(t_xy[1])), ctx.ir_range_m, fill=False,
+                           ls="--", lw=0.8, ec=ROLE_COLORS[Role.T], alpha=0.5)
+            ax.add_patch(reach)
+            reach.set_clip_path(walls)  # T's IR reach, inside the arena
+        self.trails, self.discs, self.labels = [], [], []
+        for i, (rid, role) in enumerate(zip(traj.robot_ids, traj.roles, strict=True)):
+            color = ROLE_COLORS.get(role, ROLE_COLORS[Role.F])
+            width, alpha = (1.6, 0.95) if role == Role.D else (1.0, 0.6)
+            (trail,) = ax.plot([], [], color=color, lw=width, alpha=alpha, zorder=3)
+            self.trails.append(trail)
+            start = traj.xy[0, i]
+            ax.plot([start[0]], [start[1]], "o", mfc="none", mec=color, ms=6, zorder=4)
+            disc = Circle((float(start[0]), float(start[1])), radius, fc=color, ec="black",
+                          lw=0.6, zorder=5)
+            ax.add_patch(disc)
+            self.discs.append(disc)
+            name = role.name if role in (Role.T, Role.D) else str(rid)
+            label = ax.text(float(start[0]), float(start[1]), name, zorder=6, ha="center",
+                            va="center", fontsize=8 if role != Role.F else 6,
+                            color="white", fontweight="bold")
+            self.labels.append(label)
+        if not light:
+            handles = [Line2D([], [], color=ROLE_COLORS[r], lw=2, label=f"{r.name}-robot")
+                       for r in (Role.T, Role.D, Role.F) if traj.ids_with_role(r)]
+            handles.append(Line2D([], [], color=LINK_COLOR, lw=1.2, label="IR link"))
+            ax.legend(handles=handles, loc="lower right", fontsize=7, framealpha=0.85)
+
+    def show(self, k: int) -> None:
+        traj = self.traj
+        for i, trail in enumerate(self.trails):
+            trail.set_data(traj.xy[: k + 1, i, 0], traj.xy[: k + 1, i, 1])
+            p = traj.xy[k, i]
+            if np.isfinite(p).all():
+                self.discs[i].center = (float(p[0]), float(p[1]))
+                self.labels[i].set_position((float(p[0]), float(p[1])))
+        segments = _link_segments(traj, k)
+        self.links.set_segments(segments)
+        now = (f"t = {traj.times_s[k]:.1f} s (tick {int(traj.ticks[k])}), "
+               f"{len(segments)} IR link{'s' if len(segments) != 1 else ''}")
+        self.heading.set_text(f"{self.title}\n{now}" if self.title else now)
+
+
+def _figure(size_in: float, dpi: int) -> Figure:
+    fig = Figure(figsize=(size_in, size_in), dpi=dpi, layout="tight")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def render_png(traj: Trajectory, out: str | os.PathLike[str], ctx: TrialContext | None = None,
+               time_s: float | None = None, size_in: float = 6.0, dpi: int = 100) -> int:
+    """Write the picture at `time_s` (default: the last tick); returns the tick index shown."""
+    if not len(traj):
+        raise ValueError("the bag has no /world/state message: nothing to draw")
+    k = traj.tick_index_at(time_s)
+    fig = _figure(size_in, dpi)
+    scene = _Scene(fig, traj, ctx or TrialContext())
+    scene.show(k)
+    fig.savefig(out, dpi=dpi)
+    return k
+
+
+def gif_frames(n_ticks: int, every: int) -> list[int]:
+    """Tick indices of the animation: every `every`-th tick, always ending on the last one."""
+    if n_ticks <= 0:
+        return []
+    frames = list(range(0, n_ticks, max(1, every)))
+    if frames[-1] != n_ticks - 1:
+        frames.append(n_ticks - 1)
+    return frames
+
+
+def render_gif(traj: Trajectory, out: str | os.PathLike[str], ctx: TrialContext | None = None,
+               fps: int = 10, every: int = 10, size_in: float = 4.5, dpi: int = 80
+               ) -> Sequence[int]:
+    """Write the animation; returns the tick indices it shows (one frame each)."""
+    if not len(traj):
+        raise ValueError("the bag has no /world/state message: nothing to animate")
+    frames = gif_frames(len(traj), every)
+    fig = _figure(size_in, dpi)
+    scene = _Scene(fig, traj, ctx or TrialContext(), light=True)
+    scene.show(frames[-1])  # lay the figure out once, for the widest title, then freeze it
+    fig.get_layout_engine().execute(fig)
+    fig.set_layout_engine("none")
+    # PillowWriter fed frame by frame: one draw per frame (FuncAnimation.save draws twice).
+    writer = PillowWriter(fps=max(1, fps))
+    with writer.saving(fig, str(out), dpi):
+        for k in frames:
+            scene.show(k)
+            writer.grab_frame()
+    return frames
+
+
+def render_bag(bag: str | os.PathLike[str], out: str | os.PathLike[str],
+               time_s: float | None = None, fps: int = 10, every: int = 10,
+               arena_side_m: float | None = None, allow_incomplete: bool = False) -> dict:
+    """PNG or GIF by the output's suffix; returns what was drawn (for the CLI's summary).
+
+    `allow_incomplete`: draw the readable part of a bag whose recorder did not finish."""
+    path = Path(out)
+    suffix = path.suffix.lower()
+    if suffix not in (".png", ".gif"):
+        raise ValueError(f"-o {out}: the output must end in .png or .gif")
+    traj = load_trajectory(bag, allow_incomplete)
+    ctx = trial_context(bag)
+    if arena_side_m is not None:
+        ctx = TrialContext(arena_side_m, ctx.robot_radius_m, ctx.ir_range_m, ctx.title)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".png":
+        k = render_png(traj, path, ctx, time_s)
+        return {"file": str(path), "tick": int(traj.ticks[k]), "time_s": float(traj.times_s[k]),
+                "links": len(_link_segments(traj, k)), "robots": len(traj.robot_ids)}
+    frames = render_gif(traj, path, ctx, fps, every)
+    return {"file": str(path), "frames": len(frames), "robots": len(traj.robot_ids),
+            "last_time_s": float(traj.times_s[frames[-1]])}

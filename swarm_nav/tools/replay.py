@@ -1,0 +1,209 @@
+"""`swarm-nav bag replay`: publish a bag's messages again, as `ros2 bag play` does.
+
+- Data: the recorded CDR bytes, published as they are (`Publisher.publish(bytes)`), so nothing
+  is decoded and every installed message type works.
+- QoS: what the recorded publishers offered (tools/bag.py `replay_qos`): reliable unless all
+  were best effort, transient_local when all were, keep-last 100.
+- Timing: message k goes out at start + (log_time_k - log_time_0) / rate. The recorder's
+  log_time is the wall-clock receive time, so rate 1 reproduces the pace of the recording: a
+  lockstep run recorded at 20x sim speed replays at 20x too; `--rate 0.05` shows it at about
+  sim speed.
+- /clock: the recorded /clock messages, at their recorded place in the stream (also when
+  --topics leaves /clock out, unless --no-clock); a bag without /clock gets one synthesized from
+  the log times at --clock-hz, as `ros2 bag play --clock` does. Consumers with use_sim_time see
+  the recorded time either way.
+- A bag whose recorder was killed is recovered into a temporary copy first (the original is
+  never touched) and what was recovered is printed.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import os
+import sys
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any, TextIO
+
+from swarm_nav.record.reader import BagInfo, bag_info, read_bag
+from swarm_nav.tools import msg_yaml
+from swarm_nav.tools.bag import ReplayQos, playable, replay_qos
+from swarm_nav.tools.ros_env import ToolError, init_rclpy
+
+CLOCK_TOPIC = "/clock"
+CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+
+
+def select_topics(info: BagInfo, patterns: Iterable[str] | None) -> list[str]:
+    """The bag's topics named by `patterns` (exact names or fnmatch patterns); all without."""
+    available = sorted(info.topics)
+    if not patterns:
+        return available
+    chosen: list[str] = []
+    for pattern in patterns:
+        matches = [t for t in available if t == pattern or fnmatch.fnmatchcase(t, pattern)]
+        if not matches:
+            raise ToolError(f"--topics {pattern}: not in the bag (it has {', '.join(available)})")
+        chosen += [m for m in matches if m not in chosen]
+    return sorted(chosen)
+
+
+def _qos_profile(qos: ReplayQos) -> Any:
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=qos.depth,
+        reliability=ReliabilityPolicy.RELIABLE if qos.reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if qos.transient_local
+                    else DurabilityPolicy.VOLATILE))
+
+
+@dataclass
+class ReplayResult:
+    published: dict[str, int] = field(default_factory=dict)
+    skipped: dict[str, str] = field(default_factory=dict)
+    loops: int = 0
+    wall_s: float = 0.0
+    synthesized_clock: int = 0
+
+    @property
+    def message_count(self) -> int:
+        return sum(self.published.values())
+
+
+class _Clock:
+    """A /clock synthesized from the log times when the bag has none."""
+
+    def __init__(self, publisher: Any, clock_type: type, hz: float) -> None:
+        self.publisher, self.clock_type = publisher, clock_type
+        self.period_s = 1.0 / hz
+        self.next_wall = 0.0
+        self.count = 0
+
+    def publish(self, bag_time_ns: int) -> None:
+        from builtin_interfaces.msg import Time
+
+        msg = self.clock_type(clock=Time(sec=bag_time_ns // 1_000_000_000,
+                                         nanosec=bag_time_ns % 1_000_000_000))
+        self.publisher.publish(msg)
+        self.count += 1
+
+
+def _sleep_until(target: float, clock: _Clock | None, bag_time_at: Any) -> None:
+    while True:
+        now = time.monotonic()
+        if clock is not None and now >= clock.next_wall:
+            clock.publish(bag_time_at(now))
+            clock.next_wall = now + clock.period_s
+        if now >= target:
+            return
+        wake = target if clock is None else min(target, clock.next_wall)
+        time.sleep(max(0.0, wake - now))
+
+
+def _play_once(publishers: dict[str, Any], bag_path: Any, rate: float, clock: _Clock | None,
+               result: ReplayResult) -> None:
+    first_log: int | None = None
+    start = time.monotonic()
+
+    def bag_time_at(wall: float) -> int:
+        return (first_log or 0) + int((wall - start) * rate * 1e9)
+
+    for message in read_bag(bag_path, topics=set(publishers)):
+        if first_log is None:
+            first_log = message.log_time_ns
+        target = start + (message.log_time_ns - first_log) / 1e9 / rate
+        _sleep_until(target, clock, bag_time_at)
+        publishers[message.topic].publish(message.data)
+        result.published[message.topic] = result.published.get(message.topic, 0) + 1
+    if clock is not None and first_log is not None:
+        clock.publish(bag_time_at(time.monotonic()))
+
+
+def replay(bag: str | os.PathLike[str], domain_id: int | None = None, rate: float = 1.0,
+           topics: list[str] | None = None, loop: bool = False, delay_s: float = 0.5,
+           clock_hz: float = 40.0, publish_clock: bool = True,
+           out: TextIO = sys.stdout, err: TextIO = sys.stderr) -> int:
+    if not rate > 0:
+        raise ToolError(f"--rate {rate}: must be > 0")
+    if not clock_hz > 0:
+        raise ToolError(f"--clock-hz {clock_hz}: must be > 0")
+    with playable(bag) as source:
+        if source.report is not None:
+            out.write(f"bag {source.original} was not closed (recorder killed?); recovered a "
+                      f"copy: {source.report}\n")
+            out.flush()
+        info = bag_info(source.path)
+        selected = select_topics(info, topics)
+        return _replay(source.path, info, selected, domain_id, rate, loop, delay_s, clock_hz,
+                       publish_clock, out, err)
+
+
+def _replay(path: Any, info: BagInfo, selected: list[str], domain_id: int | None, rate: float,
+            loop: bool, delay_s: float, clock_hz: float, publish_clock: bool, out: TextIO,
+            err: TextIO) -> int:
+    import rclpy
+    from rclpy.duration import Duration
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+
+    has_clock = CLOCK_TOPIC in info.topics and info.topics[CLOCK_TOPIC].type == CLOCK_TYPE
+    if publish_clock and has_clock and CLOCK_TOPIC not in selected:
+        selected = sorted([*selected, CLOCK_TOPIC])
+    elif not publish_clock:
+        selected = [t for t in selected if t != CLOCK_TOPIC]
+    result = ReplayResult()
+    init_rclpy(domain_id)
+    node = None
+    clock = None
+    try:
+        node = Node("swarm_nav_replay", start_parameter_services=False)
+        publishers: dict[str, Any] = {}
+        for topic in selected:
+            meta = info.topics[topic]
+            try:
+                msg_type = msg_yaml.message_class(meta.type)
+            except (LookupError, ValueError) as exc:
+                result.skipped[topic] = str(exc)
+                err.write(f"replay: not replaying {topic}: {exc}\n")
+                continue
+            publishers[topic] = node.create_publisher(
+                msg_type, topic, _qos_profile(replay_qos(meta.offered_qos_profiles)))
+        if publish_clock and not has_clock:
+            clock_type = msg_yaml.message_class(CLOCK_TYPE)
+            clock = _Clock(node.create_publisher(clock_type, CLOCK_TOPIC, 10), clock_type,
+                           clock_hz)
+        if not publishers:
+            raise ToolError("nothing to replay: no selected topic has an installed type")
+        span_s = ((info.end_ns or 0) - (info.start_ns or 0)) / 1e9
+        where = f"domain {domain_id}" if domain_id is not None else "the environment's domain"
+        out.write(f"replaying {sum(info.topics[t].message_count for t in publishers)} messages "
+                  f"on {len(publishers)} topics (the bag spans {span_s:.3f} s) at rate {rate:g} "
+                  f"into {where}" + (", looping" if loop else "") + "\n")
+        out.flush()
+        time.sleep(max(0.0, delay_s))  # let subscribers match before the first message
+        started = time.monotonic()
+        while True:
+            _play_once(publishers, path, rate, clock, result)
+            result.loops += 1
+            if not loop or not rclpy.ok():
+                break
+        result.wall_s = time.monotonic() - started
+        for pub in publishers.values():  # reliable delivery of the tail before we leave
+            pub.wait_for_all_acked(Duration(seconds=2.0))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        out.write("replay: interrupted\n")
+    finally:
+        if clock is not None:
+            result.synthesized_clock = clock.count
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    per_topic = ", ".join(f"{t}: {n}" for t, n in sorted(result.published.items()))
+    extra = (f"; synthesized {result.synthesized_clock} /clock messages"
+             if result.synthesized_clock else "")
+    out.write(f"replayed {result.message_count} messages in {result.wall_s:.3f} s "
+              f"({per_topic}){extra}\n")
+    out.flush()
+    return 0

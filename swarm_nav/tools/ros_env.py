@@ -1,0 +1,107 @@
+"""Which ROS graph a tool joins: a domain id given on the command line, the domain of a running
+trial (its `running.json`), or whatever the environment says.
+
+A trial runs on a ROS domain of its own with LOCALHOST discovery
+(swarm_nav/experiment/domains.py); a tool that wants to see it must use the same domain and the
+same discovery range, so choosing a domain also sets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST.
+Without --domain/--trial nothing is changed: the tool behaves like `ros2 topic` in the user's
+environment. Nothing here imports rclpy.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from swarm_nav.experiment.trial import RUNNING_FILE
+
+DOMAIN_ID_MAX = 232  # the largest id the DDS port formula allows
+
+
+class ToolError(Exception):
+    """A problem the user can fix, phrased as one line (exit code 2)."""
+
+
+@dataclass(frozen=True)
+class RunningTrial:
+    trial_dir: Path
+    trial_id: str
+    domain_id: int
+    pid: int
+
+
+def check_domain_id(value: int) -> int:
+    if not 0 <= value <= DOMAIN_ID_MAX:
+        raise ToolError(f"--domain {value}: a ROS domain id is in 0..{DOMAIN_ID_MAX}")
+    return value
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _read_running(path: Path) -> RunningTrial:
+    try:
+        data = json.loads(path.read_text())
+        trial = RunningTrial(path.parent, str(data.get("trial_id", path.parent.name)),
+                             int(data["ros_domain_id"]), int(data.get("pid", 0)))
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ToolError(f"{path}: unreadable ({exc})") from None
+    if trial.pid and not _pid_alive(trial.pid):
+        raise ToolError(f"{path}: stale, the orchestrator (pid {trial.pid}) is gone")
+    return trial
+
+
+def find_running_trial(path: str | os.PathLike[str]) -> RunningTrial:
+    """The running trial at `path`: a trial directory, or a run directory with one running trial."""
+    directory = Path(path)
+    if not directory.is_dir():
+        raise ToolError(f"--trial {directory}: no such directory")
+    own = directory / RUNNING_FILE
+    if own.is_file():
+        return _read_running(own)
+    candidates = sorted(directory.glob(f"trials/*/{RUNNING_FILE}"))
+    if len(candidates) == 1:
+        return _read_running(candidates[0])
+    if len(candidates) > 1:
+        names = ", ".join(c.parent.name for c in candidates)
+        raise ToolError(f"--trial {directory}: {len(candidates)} trials are running ({names}); "
+                        f"name one of trials/<id>")
+    if (directory / "trial.json").is_file():
+        raise ToolError(f"--trial {directory}: this trial has finished")
+    raise ToolError(f"--trial {directory}: no running trial here (no {RUNNING_FILE})")
+
+
+def select_domain(domain: int | None, trial: str | None) -> int | None:
+    """The domain id the tool must use, or None to keep the environment's."""
+    if domain is not None:
+        return check_domain_id(domain)
+    if trial is not None:
+        return find_running_trial(trial).domain_id
+    return None
+
+
+def prepare_environment(domain_id: int | None) -> None:
+    """Before rclpy.init: discovery settings that match a trial's (LOCALHOST, that domain)."""
+    if domain_id is None:
+        return
+    os.environ["ROS_DOMAIN_ID"] = str(domain_id)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ.pop("ROS_STATIC_PEERS", None)
+    os.environ.pop("ROS_LOCALHOST_ONLY", None)  # deprecated in Jazzy, conflicts with the range
+    os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")  # what the trials use
+
+
+def init_rclpy(domain_id: int | None) -> None:
+    import rclpy
+
+    prepare_environment(domain_id)
+    rclpy.init(domain_id=domain_id)

@@ -1,0 +1,226 @@
+"""`swarm-nav topics` and `swarm-nav echo`: ros2cli's `topic list` and `topic echo`, rebuilt.
+
+Both join the graph with a plain rclpy node (`_swarm_nav_<verb>_<pid>`, hidden like ros2cli's
+own), wait for discovery, and read the graph: topic names and their types come from DDS, so
+every installed message type can be echoed, not only ours. echo subscribes with the QoS its
+publishers offer (reliable only if all of them are, transient_local only if all of them are),
+like ros2cli. Ctrl-C ends either one cleanly with exit code 0.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from typing import Any, TextIO
+
+from swarm_nav.tools import msg_yaml
+from swarm_nav.tools.ros_env import ToolError, init_rclpy
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+
+
+def _node(verb: str) -> Any:
+    from rclpy.node import Node
+
+    return Node(f"_swarm_nav_{verb}_{os.getpid()}", start_parameter_services=False,
+                enable_rosout=False)
+
+
+def _visible(names_and_types: list[tuple[str, list[str]]], include_hidden: bool
+             ) -> list[tuple[str, list[str]]]:
+    from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
+
+    if include_hidden:
+        return list(names_and_types)
+    return [(n, t) for n, t in names_and_types if not topic_or_service_is_hidden(n)]
+
+
+def _spin_for(executor: Any, seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while (left := deadline - time.monotonic()) > 0:
+        executor.spin_once(timeout_sec=min(left, 0.05))
+
+
+def _discover(node: Any, executor: Any, spin_time_s: float) -> list[tuple[str, list[str]]]:
+    """The graph's topics after `spin_time_s`, and once the list stopped changing for a moment
+    (at most three times as long): a late participant announcement is not missed."""
+    _spin_for(executor, spin_time_s)
+    current = node.get_topic_names_and_types()
+    settle_s, limit = 0.3, time.monotonic() + 2 * spin_time_s
+    while time.monotonic() < limit:
+        _spin_for(executor, settle_s)
+        again = node.get_topic_names_and_types()
+        if again == current:
+            break
+        current = again
+    return current
+
+
+def _out(text: str, stream: TextIO) -> None:
+    stream.write(text)
+    stream.flush()
+
+
+def _quiet_broken_pipe() -> None:
+    # `swarm-nav echo ... | head`: the reader left; stop quietly, like a shell tool.
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
+def list_topics(domain_id: int | None, show_types: bool = False, count_only: bool = False,
+                verbose: bool = False, include_hidden: bool = False, spin_time_s: float = 1.0,
+                out: TextIO = sys.stdout) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    init_rclpy(domain_id)
+    node = None
+    try:
+        node = _node("topics")
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        topics = _visible(_discover(node, executor, spin_time_s), include_hidden)
+        if count_only:
+            _out(f"{len(topics)}\n", out)
+        elif verbose:
+            _out(_verbose_listing(node, topics), out)
+        else:
+            lines = [f"{name} [{', '.join(types)}]" if show_types else name
+                     for name, types in topics]
+            _out("".join(f"{line}\n" for line in lines), out)
+        return EXIT_OK
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return EXIT_OK
+    except BrokenPipeError:
+        _quiet_broken_pipe()
+        return EXIT_OK
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _verbose_listing(node: Any, topics: list[tuple[str, list[str]]]) -> str:
+    parts = []
+    for title, count, what in (("Published", node.count_publishers, "publisher"),
+                               ("Subscribed", node.count_subscribers, "subscriber")):
+        lines = [f"{title} topics:"]
+        for name, types in topics:
+            n = count(name)
+            if n:
+                lines.append(f" * {name} [{', '.join(types)}] {n} {what}{'s' if n > 1 else ''}")
+        parts.append("\n".join(lines) + "\n")
+    return "\n".join(parts) + "\n"
+
+
+def subscription_qos(publisher_infos: list[Any], depth: int = 10) -> Any:
+    """What ros2cli's echo requests: match every publisher's offer."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    reliable = bool(publisher_infos) and all(
+        i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in publisher_infos)
+    transient = bool(publisher_infos) and all(
+        i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in publisher_infos)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+
+
+def _wait_for_type(node: Any, executor: Any, topic: str, deadline: float | None,
+                   err: TextIO) -> list[str] | None:
+    warned_at = time.monotonic() + 2.0  # discovery of a busy graph can take a second
+    while True:
+        for name, types in node.get_topic_names_and_types():
+            if name == topic and types:
+                return types
+        now = time.monotonic()
+        if deadline is not None and now >= deadline:
+            return None
+        if warned_at is not None and now >= warned_at:
+            err.write(f"WARNING: topic [{topic}] does not appear to be published yet\n")
+            err.flush()
+            warned_at = None
+        executor.spin_once(timeout_sec=0.05)
+
+
+def echo(domain_id: int | None, topic: str, type_name: str | None = None, once: bool = False,
+         field: str | None = None, timeout_s: float | None = None,
+         truncate_length: int | None = msg_yaml.DEFAULT_TRUNCATE_LENGTH, no_arr: bool = False,
+         no_str: bool = False, flow_style: bool = False, out: TextIO = sys.stdout,
+         err: TextIO = sys.stderr) -> int:
+    """Print every message of `topic` as YAML (or `--field` of it) until Ctrl-C or --once.
+
+    --timeout: give up after that many seconds; exit 1 if nothing was printed by then.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    if not topic.startswith("/"):
+        topic = "/" + topic
+    if field is not None and not [p for p in field.split(".") if p]:
+        raise ToolError(f"--field {field!r}: invalid field")
+    init_rclpy(domain_id)
+    node = None
+    printed = 0
+    try:
+        node = _node("echo")
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        if type_name is None:
+            types = _wait_for_type(node, executor, topic, deadline, err)
+            if types is None:
+                err.write(f"echo: no publisher of {topic} appeared within {timeout_s:g} s\n")
+                return EXIT_FAILURE
+            if len(types) > 1:
+                err.write(f"echo: {topic} has several types {types}; pass one as TYPE\n")
+                return EXIT_FAILURE
+            type_name = types[0]
+        try:
+            msg_type = msg_yaml.message_class(type_name)
+        except (LookupError, ValueError) as exc:
+            err.write(f"echo: {exc}\n")
+            return EXIT_FAILURE
+        failure: list[str] = []
+
+        def on_message(msg: Any) -> None:
+            nonlocal printed
+            if once and printed:
+                return
+            try:
+                value = msg_yaml.select_field(msg, field) if field else msg
+            except ValueError as exc:
+                failure.append(str(exc))
+                return
+            out.write(msg_yaml.format_echo(value, truncate_length, no_arr, no_str, flow_style))
+            out.flush()
+            printed += 1
+
+        # The topic may be known from a subscriber first; its publishers' offer decides the QoS.
+        publishers = node.get_publishers_info_by_topic(topic)
+        wait_until = time.monotonic() + 1.0
+        while not publishers and time.monotonic() < wait_until:
+            executor.spin_once(timeout_sec=0.05)
+            publishers = node.get_publishers_info_by_topic(topic)
+        qos = subscription_qos(publishers)
+        node.create_subscription(msg_type, topic, on_message, qos)
+        while rclpy.ok() and not failure and not (once and printed):
+            if deadline is not None and time.monotonic() >= deadline:
+                break
+            executor.spin_once(timeout_sec=0.05)
+        if failure:
+            err.write(f"echo: {failure[0]}\n")
+            return EXIT_FAILURE
+        return EXIT_OK if printed or deadline is None else EXIT_FAILURE
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return EXIT_OK
+    except BrokenPipeError:
+        _quiet_broken_pipe()
+        return EXIT_OK
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
