@@ -26,6 +26,7 @@ setup(
         "console_scripts": [
             "world_node = swarm_nav.nodes.world_node:main",
             "robot_node = swarm_nav.nodes.robot_node:main",
+            "recorder_node = swarm_nav.nodes.recorder_node:main",
             "swarm-nav = swarm_nav.tools.cli:main",
         ],
     },

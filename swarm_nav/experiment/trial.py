@@ -77,6 +77,8 @@ def write_params_file(spec: TrialSpec, trial_dir: Path, options: RuntimeOptions)
             "seed": spec.seed,
             "use_sim_time": True,
             "control_period_s": spec.world.timing.control_period_s,
+            "expect_subscribers": 2 if options.record else 1,
+            "startup_timeout_s": float(options.startup_timeout_s),
             "controller": as_dict(spec.controller),
             "robot": world["robot"],
             "proximity": world["proximity"],
@@ -169,6 +171,7 @@ def run_trial_processes(
         problems.append(f"aborted: {exc}")
         status = "aborted"
     finally:
+        shutdown_started = time.monotonic()
         # World first, then robots, the recorder last so the bag gets everything.
         robots = [c for c in children if c.name.startswith("robot:")]
         for group in ([world] if world else [], robots, [recorder] if recorder else []):
@@ -176,7 +179,9 @@ def run_trial_processes(
                 problems.append(f"{killed.name} (pid {killed.pid}) had to be killed")
         running.unlink(missing_ok=True)
         lease.release()
-    return _write_result(spec, trial_dir, options, children, problems, status, launch_wall)
+    timing = {"launch_wall": launch_wall, "domain_id": lease.domain_id,
+              "shutdown_s": time.monotonic() - shutdown_started}
+    return _write_result(spec, trial_dir, options, children, problems, status, timing)
 
 
 def _write_json(path: Path, data: dict) -> None:
@@ -197,7 +202,8 @@ def _d_path_length_m(bag: Path, ticks: int | None) -> float | None:
     return metrics.d_path_length_m if metrics.states_complete and metrics.ticks == ticks else None
 
 
-def _write_result(spec, trial_dir, options, children, problems, status, launch_wall) -> dict:
+def _write_result(spec, trial_dir, options, children, problems, status, timing) -> dict:
+    launch_wall = timing["launch_wall"]
     world_result = _read_json(trial_dir / "world_result.json") or {}
     ended = time.time()
     robots = []
@@ -234,6 +240,9 @@ def _write_result(spec, trial_dir, options, children, problems, status, launch_w
         "wall_duration_s": ended - launch_wall,
         "wall_run_s": wall_run,
         "startup_s": (first_tick - launch_wall) if first_tick else None,
+        # From the world's exit (or the abort) until every child was reaped.
+        "shutdown_s": timing["shutdown_s"],
+        "ros_domain_id": timing["domain_id"],
         "real_time_factor": (sim_s / wall_run) if sim_s and wall_run else None,
         "mode": options.mode,
         "recorded": options.record,

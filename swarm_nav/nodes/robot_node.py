@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from pathlib import Path
 
 import rclpy
@@ -21,6 +22,7 @@ from geometry_msgs.msg import TwistStamped
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
 from swarm_nav_msgs.msg import NavMessage, SensorFrame
 
 from swarm_nav.controllers import make_controller
@@ -52,6 +54,12 @@ class RobotNode(Node):
             "seconds between two sensor frames (the world's or driver's control period)")
         self.summary_file = declare(
             self, "summary_file", "", "write this robot's counters here as JSON at exit")
+        self.expect_subscribers = declare(
+            self, "expect_subscribers", 1,
+            "answer the first frame only once /swarm/tx and cmd_vel each have this many "
+            "subscribers (2 with a recorder), so no answer is published before it is heard")
+        self.startup_timeout_s = declare(
+            self, "startup_timeout_s", 60.0, "wall seconds to wait for those subscribers")
         if not 0 <= self.robot_id < 65535:
             raise ValueError(f"parameter robot_id: {self.robot_id} is not in 0..65534")
         self.role = t.Role.parse(role)
@@ -69,6 +77,14 @@ class RobotNode(Node):
         # Frames in and answers out travel as CDR bytes (nodes/cdr.py): about 10x cheaper than
         # building rclpy message objects, on the critical path of every tick.
         self.create_subscription(SensorFrame, "sensors", self._on_frame, QOS, raw=True)
+        # use_sim_time: the frame's stamp *is* the sim time of its tick (the world stamps both
+        # from one clock), so the node clock follows the frames instead of a /clock
+        # subscription: one delivery and one wake-up fewer per robot per tick.
+        self.clock_from_frames = bool(self.get_parameter("use_sim_time").value)
+        if self.clock_from_frames:
+            for sub in list(self.subscriptions):
+                if sub.topic_name == "/clock":
+                    self.destroy_subscription(sub)
         self.loop = DrainLoop(self)
         self.get_logger().info(
             f"robot {self.robot_id} role {self.role.name} algorithm "
@@ -85,6 +101,8 @@ class RobotNode(Node):
             if tick == self.last_tick and self.last_answer is not None:
                 nav, cmd = self.last_answer  # the world did not get our answer: say it again
             else:
+                if self.clock_from_frames:
+                    self.get_clock().set_ros_time_override(Time(nanoseconds=stamp_ns))
                 frame = cdr.decode_sensor_frame(data, self.robot_id, self.drops)
                 output = self.controller.step(frame, self.dt_s)
                 nav = cdr.encode_nav(output.message, stamp_ns)
@@ -100,7 +118,22 @@ class RobotNode(Node):
             self._reported_drops = self.drops.total
             self.get_logger().warn(f"dropped receptions so far: {self.drops.as_dict()}")
 
+    def wait_for_subscribers(self) -> None:
+        # A volatile reader only gets what is published after its writer matched it. The world
+        # checks that the recorder subscribed to everything, but only this process knows when
+        # its own writers matched the recorder: until then frames wait in the reader's queue.
+        deadline = time.monotonic() + self.startup_timeout_s
+        while (min(self.tx_pub.get_subscription_count(), self.cmd_pub.get_subscription_count())
+               < self.expect_subscribers):
+            if time.monotonic() > deadline:
+                self.get_logger().warn(
+                    f"fewer than {self.expect_subscribers} subscribers after "
+                    f"{self.startup_timeout_s:g} s: answering anyway")
+                return
+            time.sleep(0.02)
+
     def run(self) -> None:
+        self.wait_for_subscribers()
         while True:
             self.loop.spin_once(1.0)
 

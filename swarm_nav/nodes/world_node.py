@@ -96,7 +96,7 @@ class WorldNode(Node):
         self.drops = DropCounter()
         self.ids = [r.robot_id for r in self.roster]
 
-        self.clock_pub = self.create_publisher(Clock, "/clock", 10)
+        self.clock_pub = self.create_publisher(Clock, "/clock", DATA_QOS)
         self.state_pub = self.create_publisher(WorldState, "/world/state", DATA_QOS)
         self.markers_pub = self.create_publisher(MarkerArray, "/world/markers", 10)
         self.events_pub = self.create_publisher(TrialEvent, "/experiment/events", EVENTS_QOS)
@@ -228,6 +228,7 @@ class WorldNode(Node):
             # Some robot's /swarm/tx publisher is still unknown: wait for everybody.
             missing = missing or list(self.ids)
         if extra and (self.count_subscribers("/world/state") < 1
+                      or self.count_subscribers("/clock") < 1
                       or self.count_subscribers(TX_TOPIC) < 2
                       or self.count_subscribers("/experiment/events") < 1):
             missing = missing or list(self.ids)

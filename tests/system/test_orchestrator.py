@@ -227,8 +227,17 @@ def test_parallel_trials_do_not_see_each_other(tmp_path) -> None:
             topics = {c.topic for c in reader.connections}
         namespaces = {t.split("/")[1] for t in topics if t.startswith("/robot_")}
         assert namespaces == {f"robot_{i:02d}" for i in ids}
-        assert {m.sender_id for m in read_topic(trial / "bag", "/swarm/tx")} == ids
+        tx = read_topic(trial / "bag", "/swarm/tx")
+        assert {m.sender_id for m in tx} == ids
         assert len(read_topic(trial / "bag", "/world/state")[0].robots) == len(ids)
+        # Complete although two trials shared the CPUs: every answer the world stepped on
+        # (ticks 0 .. ticks-1) is in the bag, from every robot.
+        ticks = data["ticks"]
+        for i in ids:
+            assert {m.tick for m in tx if m.sender_id == i} >= set(range(ticks))
+            stamps = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                      for m in read_topic(trial / "bag", f"/robot_{i:02d}/cmd_vel")}
+            assert stamps >= {k * 100_000_000 for k in range(ticks)}
 
 
 # --- bad configuration ------------------------------------------------------------------------
