@@ -67,7 +67,9 @@ def test_bag_info_matches_an_independent_reader(reached: dict, env) -> None:
     listed = {m[0]: (m[1], int(m[2])) for m in re.findall(
         r"Topic: (\S+) \| Type: (\S+) \| Count: (\d+) \| Serialization Format: cdr",
         done.stdout)}
-    assert {t: n for t, (_, n) in listed.items()} == counts
+    # A topic can be recorded without a message (e.g. /parameter_events whose publishers had
+    # all spoken before the recorder subscribed): listed with count 0, absent from `counts`.
+    assert {t: n for t, (_, n) in listed.items() if n} == counts
     assert listed["/world/state"] == ("swarm_nav_msgs/msg/WorldState", reached["ticks"] + 1)
     assert f"Messages:          {sum(counts.values())}\n" in done.stdout
     span = last - first
