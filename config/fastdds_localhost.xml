@@ -22,5 +22,15 @@
         </builtin>
       </rtps>
     </participant>
+    <!--
+      Reliable writers announce what they sent every 3 s by default, so a writer waiting for
+      acknowledgements (the world's final flush, a lost sample's repair) waited up to 3 s.
+      Every 100 ms costs a few small packets per writer and second.
+    -->
+    <data_writer profile_name="swarm_nav_trial_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

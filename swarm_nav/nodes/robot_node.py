@@ -74,9 +74,6 @@ class RobotNode(Node):
 
         self.tx_pub = self.create_publisher(NavMessage, "/swarm/tx", QOS)
         self.cmd_pub = self.create_publisher(TwistStamped, "cmd_vel", QOS)
-        # Frames in and answers out travel as CDR bytes (nodes/cdr.py): about 10x cheaper than
-        # building rclpy message objects, on the critical path of every tick.
-        self.create_subscription(SensorFrame, "sensors", self._on_frame, QOS, raw=True)
         # use_sim_time: the frame's stamp *is* the sim time of its tick (the world stamps both
         # from one clock), so the node clock follows the frames instead of a /clock
         # subscription: one delivery and one wake-up fewer per robot per tick.
@@ -121,7 +118,7 @@ class RobotNode(Node):
     def wait_for_subscribers(self) -> None:
         # A volatile reader only gets what is published after its writer matched it. The world
         # checks that the recorder subscribed to everything, but only this process knows when
-        # its own writers matched the recorder: until then frames wait in the reader's queue.
+        # its own writers matched the recorder.
         deadline = time.monotonic() + self.startup_timeout_s
         while (min(self.tx_pub.get_subscription_count(), self.cmd_pub.get_subscription_count())
                < self.expect_subscribers):
@@ -133,7 +130,12 @@ class RobotNode(Node):
             time.sleep(0.02)
 
     def run(self) -> None:
+        # The sensors subscription comes only after the writers matched: the world starts
+        # tick 0 once it sees every robot's subscription, so no answer can be missed.
         self.wait_for_subscribers()
+        # Frames in and answers out travel as CDR bytes (nodes/cdr.py): about 10x cheaper than
+        # building rclpy message objects, on the critical path of every tick.
+        self.create_subscription(SensorFrame, "sensors", self._on_frame, QOS, raw=True)
         while True:
             self.loop.spin_once(1.0)
 

@@ -117,6 +117,7 @@ class WorldNode(Node):
         self.wall_start = time.monotonic()
         self.first_tick_wall: float | None = None
         self.first_tick_unix: float | None = None
+        self.last_tick_wall: float | None = None
         self.get_logger().info(
             f"{len(self.ids)} robots, seed {self.seed}, mode {self.mode}, "
             f"IR range {self.params.medium.ir_range_m} m")
@@ -260,6 +261,7 @@ class WorldNode(Node):
             result = self.world.step(commands, transmissions)
             frames, snapshot = result.frames, result.snapshot
             self._publish_events(result.events)
+        self.last_tick_wall = time.monotonic()
         self._publish_tick(frames, snapshot)  # the final state, for the recorder and tools
         # Reliable delivery of the last messages before the process may exit.
         for pub in (self.state_pub, self.events_pub):
@@ -323,7 +325,8 @@ class WorldNode(Node):
             "sim_time_s": self.world.sim_time_s,
             "startup_s": (first - self.wall_start) if first else None,
             "first_tick_unix_s": self.first_tick_unix,
-            "wall_run_s": (now - first) if first else None,
+            # tick 0 to the referee's end (not the final flush that follows)
+            "wall_run_s": ((self.last_tick_wall or now) - first) if first else None,
             "events": events,
             "unresponsive": [r for r in self.ids if r not in self.world.responsive_ids],
             "dropped_messages": self.drops.as_dict(),
