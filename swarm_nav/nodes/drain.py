@@ -68,6 +68,12 @@ class DrainLoop:
                 sub.callback(*taken)
 
     def destroy(self) -> None:
+        # The wait set holds raw pointers to the subscriptions: let go of it before the node
+        # destroys them, or its destructor may touch freed memory (seen as SIGSEGV at exit).
+        if self._wait_set is not None:
+            self._wait_set.clear_entities()
+            self._wait_set = None
+        self._subscriptions = []
         self._sigint.destroy()
 
 

@@ -42,7 +42,11 @@ FORGED = {
 
 
 @pytest.fixture
-def ros_context(ros_domain):
+def ros_context(ros_domain, ros_env, monkeypatch):
+    # This process talks to the robot as a world would: the same discovery settings.
+    for key in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE"):
+        if key in ros_env:
+            monkeypatch.setenv(key, ros_env[key])
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=ros_domain.domain_id)
     yield context
