@@ -163,10 +163,14 @@ def test_same_trial_twice_and_under_load_and_in_process_give_one_trajectory(tmp_
 
 # --- interruption and failures ----------------------------------------------------------------
 
+CRAWL = "controller.cruise_speed_mps=0.001"
+
+
 def test_sigint_leaves_no_child_and_a_readable_bag(tmp_path) -> None:
     out = tmp_path / "run"
+    # 1 mm/s: D cannot reach T (2.4 m away) before the signal, however fast the machine.
     proc = start(["--out", str(out), "--set", "timing.time_limit_s=3000", "--quiet",
-                  "--set", "algorithms=[random_walk]"])
+                  "--set", "algorithms=[random_walk]", "--set", CRAWL])
     try:
         trial = wait_for_first_tick(out)
         time.sleep(2.0)
@@ -189,9 +193,11 @@ def test_sigint_leaves_no_child_and_a_readable_bag(tmp_path) -> None:
 
 def test_killed_robot_is_reported_and_trial_ends_by_referee(tmp_path) -> None:
     out = tmp_path / "run"
-    proc = start(["--out", str(out), "--quiet", "--set", "timing.time_limit_s=60",
+    # Long enough that the robot is killed and declared unresponsive well before the end
+    # (D crawls: at 1 mm/s it cannot reach T in 600 s), at whatever speed the machine runs.
+    proc = start(["--out", str(out), "--quiet", "--set", "timing.time_limit_s=600",
                   "--set", "runtime.unresponsive_timeout_s=2", "--set",
-                  "algorithms=[random_walk]"])
+                  "algorithms=[random_walk]", "--set", CRAWL])
     try:
         trial = wait_for_first_tick(out)
         victim = next(pid for pid in children_of(out)

@@ -26,14 +26,15 @@ def start(module: str, env: dict, log: Path, *ros_args: str) -> subprocess.Popen
         env=env, stdout=open(log, "wb"), stderr=subprocess.STDOUT, start_new_session=True)
 
 
-def start_robots(env: dict, tmp_path: Path, robots: list[dict]) -> dict[int, subprocess.Popen]:
+def start_robots(env: dict, tmp_path: Path, robots: list[dict],
+                 *extra: str) -> dict[int, subprocess.Popen]:
     procs = {}
     for r in robots:
         rid = r["id"]
         procs[rid] = start(
             "robot_node", env, tmp_path / f"robot_{rid}.log", "-r", f"__ns:=/robot_{rid:02d}",
             "-p", f"robot_id:={rid}", "-p", f"role:={r['role']}", "-p", "seed:=5",
-            "-p", f"summary_file:={tmp_path / f'robot_{rid}.json'}")
+            "-p", f"summary_file:={tmp_path / f'robot_{rid}.json'}", *extra)
     return procs
 
 
@@ -82,11 +83,13 @@ def test_lockstep_trial_runs_every_tick(ros_env, tmp_path: Path, roster_file: Pa
 
 def test_killed_robot_is_declared_unresponsive(ros_env, tmp_path: Path,
                                                roster_file: Path) -> None:
-    robots = start_robots(ros_env, tmp_path, ROSTER["robots"])
+    # D crawls (1 mm/s, 2.3 m from T): the trial cannot end before the robot is declared.
+    robots = start_robots(ros_env, tmp_path, ROSTER["robots"],
+                          "-p", "controller.cruise_speed_mps:=0.001")
     result_file = tmp_path / "world.json"
     timeout_s = 2.0
     world = start("world_node", ros_env, tmp_path / "world.log",
-                  "-p", f"roster_file:={roster_file}", "-p", "timing.time_limit_s:=400.0",
+                  "-p", f"roster_file:={roster_file}", "-p", "timing.time_limit_s:=600.0",
                   "-p", f"unresponsive_timeout_s:={timeout_s}",
                   "-p", f"result_file:={result_file}")
     log = tmp_path / "world.log"
