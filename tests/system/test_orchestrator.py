@@ -191,6 +191,28 @@ def test_sigint_leaves_no_child_and_a_readable_bag(tmp_path) -> None:
     assert len(ticks) > 10 and ticks == list(range(len(ticks)))
 
 
+def test_sigkilled_orchestrator_leaves_no_orphan(tmp_path) -> None:
+    # No handler runs on SIGKILL: the children's PR_SET_PDEATHSIG is what ends them.
+    out = tmp_path / "run"
+    proc = start(["--out", str(out), "--set", "timing.time_limit_s=3000", "--quiet",
+                  "--set", "algorithms=[random_walk]", "--set", CRAWL])
+    try:
+        trial = wait_for_first_tick(out)
+        assert children_of(out)
+        proc.kill()
+        proc.wait(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    deadline = time.monotonic() + 15
+    while children_of(out) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert children_of(out) == []
+    # The recorder got SIGTERM from the kernel and closed its bag: it still decodes.
+    ticks = [m.tick for m in read_topic(trial / "bag", "/world/state")]
+    assert ticks and ticks == list(range(len(ticks)))
+
+
 def test_killed_robot_is_reported_and_trial_ends_by_referee(tmp_path) -> None:
     out = tmp_path / "run"
     # Long enough that the robot is killed and declared unresponsive well before the end
