@@ -356,6 +356,11 @@ def main(args: list[str] | None = None) -> int:
         return 0
     finally:
         if node is not None:
+            # Finishing the bag (summary, footer, metadata.yaml) takes a moment: a further
+            # SIGINT/SIGTERM (a supervisor escalating, PR_SET_PDEATHSIG after the orchestrator
+            # died) must not tear it; SIGKILL still can, and recover() repairs that.
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(signum, signal.SIG_IGN)
             print(node.close(), flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
