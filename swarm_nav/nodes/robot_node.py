@@ -13,6 +13,7 @@ counted (logged, published in the summary file).
 from __future__ import annotations
 
 import json
+import signal
 import sys
 import time
 from pathlib import Path
@@ -173,6 +174,10 @@ def main(args: list[str] | None = None) -> int:
         print(f"robot_node: {exc}", file=sys.stderr)
         return 2
     finally:
+        # Past this point only clean-up runs; rarely (about 1 trial in 20 at 12 robots) the
+        # middleware's teardown hangs, and rclpy's handler would swallow the supervisor's
+        # SIGTERM: let SIGTERM end the process (the summary is written first).
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
         if node is not None:
             node.write_summary()
             node.loop.destroy()

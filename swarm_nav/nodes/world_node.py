@@ -80,8 +80,10 @@ class WorldNode(Node):
         self.expect_recorder = declare(
             self, "expect_recorder", False,
             "wait until a recorder subscribes to every topic before tick 0")
-        self.markers_every_ticks = declare(
-            self, "markers_every_ticks", 5, "publish /world/markers every N ticks (0: never)")
+        self.markers_rate_hz = declare(
+            self, "markers_rate_hz", 5.0,
+            "publish /world/markers at most this often in wall time (0: never); viewers want a "
+            "few Hz whatever the sim speed, and a MarkerArray costs about 2 ms to build")
         self.result_file = declare(
             self, "result_file", "", "write the trial's outcome and events here as JSON at the end")
         self.exit_on_finish = declare(
@@ -118,6 +120,7 @@ class WorldNode(Node):
         self.first_tick_wall: float | None = None
         self.first_tick_unix: float | None = None
         self.last_tick_wall: float | None = None
+        self.next_markers_wall = 0.0
         self.get_logger().info(
             f"{len(self.ids)} robots, seed {self.seed}, mode {self.mode}, "
             f"IR range {self.params.medium.ir_range_m} m")
@@ -177,8 +180,11 @@ class WorldNode(Node):
         self.state_pub.publish(cdr.encode_world_state(snapshot, self.period_ns))
         for rid, frame in frames.items():
             self.sensor_pubs[rid].publish(cdr.encode_sensor_frame(frame, self.period_ns))
-        if self.markers_every_ticks > 0 and tick % self.markers_every_ticks == 0:
-            self.markers_pub.publish(self._markers(snapshot))
+        if self.markers_rate_hz > 0:
+            now = time.monotonic()
+            if now >= self.next_markers_wall:
+                self.next_markers_wall = now + 1.0 / self.markers_rate_hz
+                self.markers_pub.publish(self._markers(snapshot))
 
     def _publish_events(self, events) -> None:
         for event in events:
