@@ -38,6 +38,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--jobs", type=int, default=1, help="trials in parallel (default 1)")
     parser.add_argument("--no-record", action="store_true", help="do not record bags")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--no-plots", action="store_true",
+                        help="no plots (DIR/plots/) and no trajectory pictures")
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error("--jobs must be at least 1")
@@ -46,6 +48,31 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def _raise_interrupt(signum, frame):
     raise KeyboardInterrupt
+
+
+# A trajectory picture per trial costs about half a second: drawn for small runs only (any
+# bag can be drawn later with `swarm-nav render`).
+MAX_PICTURES = 4
+
+
+def write_plots(out_dir: Path, results: list[dict]) -> None:
+    from swarm_nav.analysis.plots import make_plots
+    from swarm_nav.analysis.render import render_bag
+
+    try:
+        made = make_plots(out_dir)
+        pictures = []
+        recorded = [r for r in results if r.get("bag") and Path(r["bag"]).is_dir()]
+        if len(recorded) <= MAX_PICTURES:
+            for r in recorded:
+                picture = Path(r["bag"]).parent / "trajectory.png"
+                render_bag(r["bag"], picture)
+                pictures.append(picture)
+    except Exception as exc:  # the results are written; a plot problem must not hide them
+        print(f"run_experiment.py: warning: plotting failed: {exc!r}", file=sys.stderr)
+        return
+    print(f"plots: {made['time_vs_population'].parent}/"
+          + "".join(f"\ntrajectory: {p}" for p in pictures))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -98,6 +125,8 @@ def main(argv: list[str] | None = None) -> int:
     if done:
         table = write_summaries(out_dir, done)
         print(table)
+        if not args.no_plots:
+            write_plots(out_dir, done)
     if code == 0 and any(r["outcome"] == "error" for r in done):
         print("some trials ended in error: see their trial.json 'problems'", file=sys.stderr)
     print(f"results: {out_dir.resolve()}  (summary.csv, trials/<id>/trial.json"

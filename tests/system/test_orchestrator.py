@@ -107,6 +107,13 @@ def test_default_config_end_to_end(default_run) -> None:
     assert [r["trial_id"] for r in rows] == [data["trial_id"]]
     assert rows[0]["outcome"] == data["outcome"]
     assert "cardinality" in result.stdout and "success" in result.stdout
+    # ... and its pictures: the run's plots and the trial's trajectory, real PNGs.
+    from PIL import Image
+
+    for png in (out / "plots" / "time_vs_population.png", trial / "trajectory.png"):
+        with Image.open(png) as image:
+            assert image.format == "PNG" and min(image.size) >= 300
+    assert f"trajectory: {trial / 'trajectory.png'}" in result.stdout
 
 
 @pytest.mark.parametrize("target", ["directory", "file"])
