@@ -24,9 +24,12 @@ def ros_domain() -> Iterator[DomainLease]:
 
 
 @pytest.fixture
-def ros_env(ros_domain: DomainLease) -> dict[str, str]:
-    """Environment for child processes: the isolated domain with LOCALHOST discovery."""
-    return isolated_ros_env(ros_domain.domain_id)
+def ros_env(ros_domain: DomainLease, tmp_path: Path) -> dict[str, str]:
+    """Environment for child processes: the isolated domain with LOCALHOST discovery, and
+    ROS logs in the test's own folder rather than ~/.ros."""
+    env = isolated_ros_env(ros_domain.domain_id)
+    env["ROS_LOG_DIR"] = str(tmp_path / "ros_log")
+    return env
 
 
 @pytest.fixture(scope="session")
