@@ -29,7 +29,7 @@ from typing import Any, TextIO
 from swarm_nav.record.reader import BagInfo, bag_info, read_bag
 from swarm_nav.tools import msg_yaml
 from swarm_nav.tools.bag import ReplayQos, playable, replay_qos
-from swarm_nav.tools.ros_env import ToolError, init_rclpy
+from swarm_nav.tools.ros_env import ToolError, init_rclpy, interrupted_during
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
@@ -192,6 +192,10 @@ def _replay(path: Any, info: BagInfo, selected: list[str], domain_id: int | None
         result.wall_s = time.monotonic() - started
         for pub in publishers.values():  # reliable delivery of the tail before we leave
             pub.wait_for_all_acked(Duration(seconds=2.0))
+    except RuntimeError as exc:
+        if not interrupted_during(exc):
+            raise
+        out.write("replay: interrupted\n")
     except (KeyboardInterrupt, ExternalShutdownException):
         out.write("replay: interrupted\n")
     finally:

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import json
 import os
+import signal
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -100,8 +102,24 @@ def prepare_environment(domain_id: int | None) -> None:
     os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")  # what the trials use
 
 
+# Set by Ctrl-C. A KeyboardInterrupt raised while rclpy converts a message in C++ surfaces as a
+# RuntimeError ("Unable to convert call argument"); the tools treat that as the interrupt it is.
+INTERRUPTED = threading.Event()
+
+
+def _on_sigint(signum: int, frame: object) -> None:
+    INTERRUPTED.set()
+    raise KeyboardInterrupt
+
+
+def interrupted_during(exc: BaseException) -> bool:
+    """True when `exc` is the shape a Ctrl-C took inside rclpy's C++ code."""
+    return isinstance(exc, RuntimeError) and INTERRUPTED.is_set()
+
+
 def init_rclpy(domain_id: int | None) -> None:
     import rclpy
 
     prepare_environment(domain_id)
     rclpy.init(domain_id=domain_id)
+    signal.signal(signal.SIGINT, _on_sigint)

@@ -15,7 +15,7 @@ import time
 from typing import Any, TextIO
 
 from swarm_nav.tools import msg_yaml
-from swarm_nav.tools.ros_env import ToolError, init_rclpy
+from swarm_nav.tools.ros_env import ToolError, init_rclpy, interrupted_during
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -90,6 +90,10 @@ def list_topics(domain_id: int | None, show_types: bool = False, count_only: boo
             lines = [f"{name} [{', '.join(types)}]" if show_types else name
                      for name, types in topics]
             _out("".join(f"{line}\n" for line in lines), out)
+        return EXIT_OK
+    except RuntimeError as exc:
+        if not interrupted_during(exc):
+            raise
         return EXIT_OK
     except (KeyboardInterrupt, ExternalShutdownException):
         return EXIT_OK
@@ -215,6 +219,10 @@ def echo(domain_id: int | None, topic: str, type_name: str | None = None, once: 
             err.write(f"echo: {failure[0]}\n")
             return EXIT_FAILURE
         return EXIT_OK if printed or deadline is None else EXIT_FAILURE
+    except RuntimeError as exc:
+        if not interrupted_during(exc):
+            raise
+        return EXIT_OK
     except (KeyboardInterrupt, ExternalShutdownException):
         return EXIT_OK
     except BrokenPipeError:
