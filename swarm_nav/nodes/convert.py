@@ -1,7 +1,10 @@
-"""Message <-> domain conversions: the only place that knows both worlds.
+"""Message <-> domain conversions through rclpy message objects.
 
-Every float crosses as float64, so a value computed by the world reaches a controller bit for
-bit as it would in the in-process runner.
+The per-tick messages of the lockstep nodes go through nodes/cdr.py instead (straight to CDR
+bytes, about 10x cheaper); these object-based conversions are the reference that codec is
+tested against byte for byte (tests/ros/test_cdr_codec.py), and they serve the rare messages
+(trial events, marker stamps). Every float crosses as float64, so a value computed by the world
+reaches a controller bit for bit as it would in the in-process runner.
 """
 
 from __future__ import annotations
