@@ -104,6 +104,13 @@ class ObstacleAvoidance:
         rng: np.random.Generator,
     ) -> None:
         self._angles_rad = tuple(math.radians(a) for a in angles_deg)
+        # What command() needs of each ray that counts (front and side rays; rear rays never
+        # do), computed once: (ray index, sin(angle) for the left/right balance, front ray?).
+        self._rays: tuple[tuple[int, float, bool], ...] = tuple(
+            (i, math.sin(angle), abs(math.degrees(angle)) < self.FRONT_DEG)
+            for i, angle in enumerate(self._angles_rad)
+            if abs(math.degrees(angle)) <= self.SIDE_DEG
+        )
         self._threshold_m = threshold_m
         self._turn_speed = turn_speed_radps
         self._cruise = cruise_mps
@@ -130,21 +137,26 @@ class ObstacleAvoidance:
             raise ValueError(
                 f"{len(proximity_m)} proximity readings for {len(self._angles_rad)} sensor angles"
             )
+        threshold = self._threshold_m
+        # Most ticks nothing is near: a ray counts only with a reading below the threshold, and
+        # min() >= threshold says no reading is. (A NaN in first place makes min() NaN and the
+        # comparison false; the loop below then decides, treating NaN as clear.)
+        if not self._rays or min(proximity_m) >= threshold:
+            self._sign = 0.0
+            return None
         asymmetry = 0.0
         front_activation = 0.0
         side_activation = 0.0
-        for i, (reading, angle) in enumerate(zip(proximity_m, self._angles_rad, strict=True)):
+        for i, sin_angle, is_front in self._rays:
+            reading = proximity_m[i]
+            if reading >= threshold or not math.isfinite(reading):
+                continue
             if ignore is not None and ignore[i]:
                 continue
-            off_heading = abs(math.degrees(angle))
-            if off_heading > self.SIDE_DEG or not math.isfinite(reading):
-                continue
-            if reading >= self._threshold_m:
-                continue
             # 0 at the threshold, 1 at contact: nearer obstacles weigh more.
-            activation = (self._threshold_m - max(reading, 0.0)) / self._threshold_m
-            asymmetry += activation * math.sin(angle)  # > 0: obstacle on the left (CCW side)
-            if off_heading < self.FRONT_DEG:
+            activation = (threshold - max(reading, 0.0)) / threshold
+            asymmetry += activation * sin_angle  # > 0: obstacle on the left (CCW side)
+            if is_front:
                 front_activation = max(front_activation, activation)
             else:
                 side_activation = max(side_activation, activation)

@@ -193,3 +193,81 @@ def test_random_walk_runs_then_turns_by_the_drawn_angle() -> None:
     assert phases[:run_ticks] == [RandomWalk.RUN] * run_ticks
     assert phases[run_ticks] == RandomWalk.TURN
     assert turned == pytest.approx(turn)  # the turn lands on the drawn heading, no overshoot
+
+
+class _ReferenceAvoidance:
+    """ObstacleAvoidance.command as first written (one plain loop over every ray), kept to
+    check that the precomputed rays and the all-clear shortcut change no result."""
+
+    def __init__(self, angles_deg, threshold_m, turn_speed, cruise, rng) -> None:
+        self.angles = [math.radians(a) for a in angles_deg]
+        self.threshold, self.turn_speed, self.cruise, self.rng = (
+            threshold_m, turn_speed, cruise, rng,
+        )
+        self.sign = 0.0
+
+    def command(self, proximity_m, ignore=None):
+        asymmetry = front = side = 0.0
+        for i, (reading, angle) in enumerate(zip(proximity_m, self.angles, strict=True)):
+            if ignore is not None and ignore[i]:
+                continue
+            off_heading = abs(math.degrees(angle))
+            if off_heading > ObstacleAvoidance.SIDE_DEG or not math.isfinite(reading):
+                continue
+            if reading >= self.threshold:
+                continue
+            activation = (self.threshold - max(reading, 0.0)) / self.threshold
+            asymmetry += activation * math.sin(angle)
+            if off_heading < ObstacleAvoidance.FRONT_DEG:
+                front = max(front, activation)
+            else:
+                side = max(side, activation)
+        if front == 0.0 and side == 0.0:
+            self.sign = 0.0
+            return None
+        if self.sign == 0.0:
+            if abs(asymmetry) > 1e-12:
+                self.sign = -1.0 if asymmetry > 0.0 else 1.0
+            else:
+                self.sign = 1.0 if self.rng.random() < 0.5 else -1.0
+        if front > 0.0:
+            return 0.0, self.sign * self.turn_speed
+        return self.cruise, self.sign * self.turn_speed * side
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_avoidance_matches_the_plain_loop_exactly(seed: int) -> None:
+    """Bit for bit, over random sequences: clear views (the shortcut), symmetric views (coin
+    flips), readings at exactly the threshold, below it, negative, zero, inf, -inf and NaN,
+    with and without a mask."""
+    draw = np.random.default_rng(seed)
+    specials = [THRESHOLD, CLEAR, 0.0, -0.01, math.inf, -math.inf, math.nan, 0.01]
+    fast = ObstacleAvoidance(ANGLES, THRESHOLD, 2.5, 0.1, np.random.default_rng(seed))
+    plain = _ReferenceAvoidance(ANGLES, THRESHOLD, 2.5, 0.1, np.random.default_rng(seed))
+    for _ in range(3000):
+        kind = draw.integers(5)
+        if kind == 0:  # clear, as the world reports it
+            prox = [CLEAR] * 8
+        elif kind == 1:  # anywhere in range
+            prox = draw.uniform(-0.005, 0.045, 8).tolist()
+        elif kind == 2:  # mirror-symmetric: a perfect tie, settled by the generator
+            half = draw.uniform(0.0, 0.045, 4).tolist()
+            prox = half + half[::-1]
+        else:  # clear or special values, a few at a time
+            prox = [CLEAR] * 8
+            for i in draw.choice(8, size=draw.integers(1, 4), replace=False).tolist():
+                prox[i] = specials[draw.integers(len(specials))]
+        mask = draw.random(8) < 0.3 if draw.random() < 0.3 else None
+        mask_list = None if mask is None else mask.tolist()
+        got = fast.command(tuple(prox), mask_list)
+        want = plain.command(tuple(prox), mask_list)
+        assert got == want, (prox, mask_list)
+        assert fast.active == (plain.sign != 0.0)
+    # Both drew the same tie-breaks from their generators.
+    assert fast._rng.random() == plain.rng.random()
+
+
+def test_avoidance_with_a_zero_threshold_never_avoids_clear_or_contact_readings() -> None:
+    av = ObstacleAvoidance(ANGLES, 0.0, 2.5, 0.1, np.random.default_rng(0))
+    assert av.command([0.0] * 8) is None
+    assert av.command([CLEAR] * 8) is None
