@@ -15,7 +15,7 @@ import numpy as np
 from swarm_nav.controllers import make_controller
 from swarm_nav.core.params import ControllerParams, WorldParams
 from swarm_nav.core.seeding import robot_rng
-from swarm_nav.core.types import EventKind, RobotSpec, TrialEvent, WorldSnapshot
+from swarm_nav.core.types import EventKind, RobotSpec, TrialEvent
 from swarm_nav.core.validation import DropCounter, sanitize_frame
 from swarm_nav.world.world import World
 
@@ -41,10 +41,6 @@ class InProcessResult:
         return self.poses[:, self.robot_ids.index(robot_id), :]
 
 
-def snapshot_poses(snapshot: WorldSnapshot) -> np.ndarray:
-    return np.array([(r.pose.x_m, r.pose.y_m, r.pose.theta_rad) for r in snapshot.robots])
-
-
 def run_trial(
     world_params: WorldParams,
     controller_params: ControllerParams,
@@ -62,9 +58,8 @@ def run_trial(
         for r in roster
     }
     drops = {rid: DropCounter() for rid in controllers}
-    snapshot = world.snapshot()
-    robot_ids = tuple(r.robot_id for r in snapshot.robots)
-    poses = [snapshot_poses(snapshot)]
+    robot_ids = world.robot_ids
+    poses = [world.poses()]
     frames = world.sense()
     world.start_event()
     while not world.finished and (max_ticks is None or world.tick < max_ticks):
@@ -73,9 +68,10 @@ def run_trial(
             output = controllers[rid].step(sanitize_frame(frame, drops[rid]), dt_s)
             commands[rid] = output.command
             transmissions[rid] = output.message
-        result = world.step(commands, transmissions)
-        frames = result.frames
-        poses.append(snapshot_poses(result.snapshot))
+        # What world.step() gives, without the snapshot this runner does not need.
+        world.advance(commands, transmissions)
+        frames = world.sense()
+        poses.append(world.poses())
     ended = next((e for e in world.events if e.ends_trial), None)
     return InProcessResult(
         outcome=OUTCOMES.get(ended.kind, "error") if ended else "error",

@@ -204,6 +204,17 @@ class World:
         only under its own id (key == payload.sender_id). Stepping on after the trial has
         ended is allowed; the referee then stays silent.
         """
+        events = self.advance(commands, transmissions)
+        return StepResult(self.sense(), events, self.snapshot())
+
+    def advance(
+        self,
+        commands: Mapping[int, VelocityCommand],
+        transmissions: Mapping[int, NavPayload],
+    ) -> tuple[TrialEvent, ...]:
+        """step() without packaging its result: the events it raised. For callers that need
+        only part of a StepResult (the in-process runner reads sense() and poses()); building
+        a snapshot every tick costs about as much as the proximity sensors."""
         n = len(self._ids)
         index = self._index
         # Python lists, not numpy: per-element numpy access costs more than the whole loop.
@@ -235,7 +246,7 @@ class World:
         self._snapshot = None
         events = self._referee.judge(self._tick, self.sim_time_s, self._physics.poses)
         self._events.extend(events)
-        return StepResult(self.sense(), events, self.snapshot())
+        return events
 
     def mark_unresponsive(self, robot_id: int, detail: str = "") -> TrialEvent:
         """Stop a robot for good: it stays in the arena as an obstacle, receives nothing and
@@ -255,6 +266,13 @@ class World:
         self._events.append(event)
         self._snapshot = None
         return event
+
+    def poses(self) -> np.ndarray:
+        """(N, 3) x, y and heading in (-pi, pi] at the current tick, rows by robot id: the
+        same numbers as the poses in snapshot(), in a new array."""
+        poses = self._physics.poses.copy()
+        poses[:, 2] = wrap_angle(poses[:, 2])
+        return poses
 
     def snapshot(self) -> WorldSnapshot:
         """Poses, velocities and flags at the current tick, with the links of the last step."""

@@ -36,6 +36,9 @@ ROSTER = [
 ]
 
 
+ROSTER_IDS = sorted(s.robot_id for s in ROSTER)
+
+
 def msg(rid: int, tick: int = 0, emitting: bool = True) -> NavPayload:
     return NavPayload(rid, Role.F, tick, emitting, 2, tick, 0.4)
 
@@ -163,6 +166,28 @@ def test_same_seed_and_inputs_give_bit_identical_results() -> None:
     b = drive_scripted(World(noisy_params(), ROSTER, seed=7), 80)
     # repr prints every float with all its digits: equal reprs are equal bits.
     assert repr(a) == repr(b)
+
+
+def test_advance_sense_and_poses_give_what_step_gives() -> None:
+    """advance() + sense() + poses() (the in-process runner) against step()'s StepResult."""
+    stepped, advanced = World(noisy_params(), ROSTER, seed=7), World(noisy_params(), ROSTER, seed=7)
+    rng = np.random.default_rng(99)
+    for k in range(60):
+        commands = {
+            rid: VelocityCommand(float(rng.uniform(-0.15, 0.15)), float(rng.uniform(-5, 5)))
+            for rid in ROSTER_IDS
+        }
+        sent = {rid: msg(rid, k) for rid in ROSTER_IDS}
+        result = stepped.step(commands, sent)
+        events = advanced.advance(commands, sent)
+        assert repr(events) == repr(result.events)
+        assert repr(advanced.sense()) == repr(result.frames)
+        poses = advanced.poses()
+        assert poses.tolist() == [
+            [r.pose.x_m, r.pose.y_m, r.pose.theta_rad] for r in result.snapshot.robots
+        ]
+        assert all(-math.pi < theta <= math.pi for theta in poses[:, 2].tolist())
+    assert repr(advanced.snapshot()) == repr(stepped.snapshot())
 
 
 def test_roster_order_does_not_matter() -> None:
