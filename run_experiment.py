@@ -46,8 +46,23 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return args
 
 
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
+class StopOnSignal:
+    """The first SIGINT/SIGTERM only sets the sweep's stop event: every running trial then stops
+    its processes in order and reports itself aborted. Raising KeyboardInterrupt at whatever
+    line the main thread was on instead could land inside the thread pool's own locking and
+    surface as a RuntimeError ('release unlocked lock'). A second signal does raise it, for
+    whoever will not wait; the children are stopped either way."""
+
+    def __init__(self, event: threading.Event) -> None:
+        self.event = event
+        self.signum: int | None = None
+
+    def __call__(self, signum, frame) -> None:
+        if self.signum is not None:
+            raise KeyboardInterrupt
+        self.signum = signum
+        self.event.set()
+        print("\ninterrupted: stopping every process", file=sys.stderr)
 
 
 # A trajectory picture per trial costs about half a second: drawn for small runs only (any
@@ -104,16 +119,19 @@ def main(argv: list[str] | None = None) -> int:
     }, indent=2))
     print(f"{len(specs)} trial(s) of '{experiment.config.name}' -> {out_dir}", file=sys.stderr)
 
-    signal.signal(signal.SIGTERM, _raise_interrupt)
     stop = threading.Event()
+    on_signal = StopOnSignal(stop)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, on_signal)
     results: list[dict] = []
     code = 0
     try:
         results = run_sweep(experiment, out_dir, jobs=args.jobs,
                             record=False if args.no_record else None, stop_event=stop,
                             progress=not args.quiet)
+        if on_signal.signum is not None:
+            code = 130
     except KeyboardInterrupt:
-        print("\ninterrupted: stopping every process", file=sys.stderr)
         code = 130
     except Exception as exc:  # report any runtime failure as exit 1
         print(f"run_experiment.py: runtime failure: {exc!r}", file=sys.stderr)

@@ -133,6 +133,7 @@ def run_trial_processes(
     launch_wall = time.time()
     world = recorder = None
     status = "error"
+    reported: set[str] = set()
     try:
         if options.record:
             recorder = supervisor.spawn(
@@ -151,7 +152,6 @@ def run_trial_processes(
                                  logs / "world.log")
         children.append(world)
         deadline = time.monotonic() + options.trial_wall_timeout_s
-        reported: set[str] = set()
         while world.alive():
             if stop_event.is_set():
                 raise TrialAborted("interrupted")
@@ -167,6 +167,7 @@ def run_trial_processes(
         status = "finished" if world.returncode == 0 else "error"
         if world.returncode != 0:
             problems.append(f"world exited with code {world.returncode}")
+            reported.add(world.name)
     except TrialAborted as exc:
         problems.append(f"aborted: {exc}")
         status = "aborted"
@@ -177,6 +178,11 @@ def run_trial_processes(
         for group in ([world] if world else [], robots, [recorder] if recorder else []):
             for killed in supervisor.stop(group, options.shutdown_timeout_s):
                 problems.append(f"{killed.name} (pid {killed.pid}) had to be killed")
+                reported.add(killed.name)
+        for c in children:  # a crash or a stuck teardown is a problem even after the trial
+            if c.name not in reported and c.returncode not in (0, None):
+                problems.append(f"{c.name} (pid {c.pid}) exited with code {c.returncode} "
+                                f"while stopping")
         running.unlink(missing_ok=True)
         lease.release()
     timing = {"launch_wall": launch_wall, "domain_id": lease.domain_id,

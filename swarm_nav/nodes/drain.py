@@ -10,29 +10,114 @@ is mended here.
 
 Only subscriptions are served: a lockstep node has no timers, and its parameter services are
 not answered while it runs (parameters are set at start-up from params files and --ros-args).
+
+Stopping. A lockstep node's main() uses StopSignals instead of rclpy's signal handlers, so that
+the node is torn down by its main thread alone (the class says why).
 """
 
 from __future__ import annotations
 
+import os
+import signal
+import threading
+
+from rclpy.context import Context
+from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerGuardCondition
 from rclpy.subscription import Subscription
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def _noop_handler(signum: int, frame: object) -> None:
+    """The Python-level handler: the work is done by StopSignals' thread (see there)."""
 
 
 class Interrupted(Exception):
-    """SIGINT arrived while waiting (rclpy's signal handler woke the wait set)."""
+    """SIGINT or SIGTERM arrived: the node is to stop (raised in the main thread)."""
+
+
+class StopSignals:
+    """SIGINT and SIGTERM turned into one orderly stop, carried out by the main thread.
+
+    Why not rclpy's handlers: rclpy handles a signal on a thread of its own, which first wakes
+    every wait set and then shuts the context down, while the woken main thread is already
+    writing its summary and destroying its node. The two then tear the middleware down at the
+    same time; about one trial in ten at 12 robots ended with a robot hung in teardown (killed
+    after the shutdown timeout) or dead of SIGSEGV. Here instead (with
+    rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)):
+    - whichever thread the kernel picks, Python's own C handler only writes the signal number
+      to a pipe (signal.set_wakeup_fd); the Python-level handler does nothing, so no
+      KeyboardInterrupt is raised in the middle of anything;
+    - one small thread reads the pipe: the first signal sets `requested` and triggers a guard
+      condition that wakes the DrainLoop, which raises Interrupted in the main thread; the main
+      thread alone tears down;
+    - a repeated signal means the orderly stop is stuck (a supervisor escalating after its
+      timeout): the process ends at once with the shell's code for that signal.
+    Construct it in the main thread, before rclpy.init.
+    """
+
+    def __init__(self) -> None:
+        self.requested: int | None = None  # the first signal's number
+        self._guard: GuardCondition | None = None
+        self._lock = threading.Lock()
+        read_fd, write_fd = os.pipe()
+        os.set_blocking(write_fd, False)  # the C handler must never block
+        for signum in STOP_SIGNALS:
+            signal.signal(signum, _noop_handler)
+        signal.set_wakeup_fd(write_fd, warn_on_full_buffer=False)
+        threading.Thread(target=self._wait, args=(read_fd,), name="stop-signals",
+                         daemon=True).start()
+
+    def attach(self, context: Context) -> GuardCondition:
+        """The guard condition a wait set adds to be woken by a stop (created once)."""
+        with self._lock:
+            if self._guard is None:
+                self._guard = GuardCondition(None, None, context=context)
+                if self.requested is not None:
+                    self._guard.trigger()
+            return self._guard
+
+    def _wait(self, read_fd: int) -> None:
+        while True:
+            for signum in os.read(read_fd, 64):
+                if signum in STOP_SIGNALS:
+                    self._on_signal(signum)
+
+    def _on_signal(self, signum: int) -> None:
+        with self._lock:
+            if self.requested is not None:
+                os._exit(128 + signum)  # the second one: do not wait for a stuck teardown
+            self.requested = signum
+            if self._guard is not None:
+                self._guard.trigger()
+
+    def check(self) -> None:
+        if self.requested is not None:
+            raise Interrupted
+
+    def detach(self) -> None:
+        with self._lock:
+            if self._guard is not None:
+                self._guard.destroy()
+                self._guard = None
 
 
 class DrainLoop:
-    def __init__(self, node: Node) -> None:
+    def __init__(self, node: Node, stop: StopSignals) -> None:
         self._node = node
-        self._sigint = SignalHandlerGuardCondition(context=node.context)
+        self._stop = stop
+        self._wake = stop.attach(node.context)
         self._wait_set = None
         self._subscriptions: list[Subscription] = []
 
     def spin_once(self, timeout_s: float) -> int:
-        """Wait up to timeout_s for data, then dispatch everything ready. Returns the count."""
+        """Wait up to timeout_s for data, then dispatch everything ready. Returns the count.
+
+        Raises Interrupted when a stop signal has arrived (also one that came before the call).
+        """
+        self._stop.check()
         subs = list(self._node.subscriptions)
         if self._wait_set is None or len(subs) != len(self._subscriptions):
             self._wait_set = _rclpy.WaitSet(len(subs), 1, 0, 0, 0, 0, self._node.context.handle)
@@ -41,10 +126,9 @@ class DrainLoop:
         wait_set.clear_entities()
         for sub in self._subscriptions:
             wait_set.add_subscription(sub.handle)
-        wait_set.add_guard_condition(self._sigint.handle)
+        wait_set.add_guard_condition(self._wake.handle)
         wait_set.wait(max(0, int(timeout_s * 1e9)))
-        if self._sigint.handle.pointer in wait_set.get_ready_entities("guard_condition"):
-            raise Interrupted
+        self._stop.check()
         ready = set(wait_set.get_ready_entities("subscription"))
         dispatched = 0
         for sub in self._subscriptions:
@@ -74,7 +158,7 @@ class DrainLoop:
             self._wait_set.clear_entities()
             self._wait_set = None
         self._subscriptions = []
-        self._sigint.destroy()
+        self._stop.detach()
 
 
 

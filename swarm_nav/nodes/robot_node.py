@@ -13,16 +13,15 @@ counted (logged, published in the summary file).
 from __future__ import annotations
 
 import json
-import signal
 import sys
 import time
 from pathlib import Path
 
 import rclpy
 from geometry_msgs.msg import TwistStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from swarm_nav_msgs.msg import NavMessage, SensorFrame
 
@@ -32,7 +31,7 @@ from swarm_nav.core.params import ControllerParams, ProximityParams, RobotPhysic
 from swarm_nav.core.seeding import robot_rng
 from swarm_nav.core.validation import DropCounter
 from swarm_nav.nodes import cdr
-from swarm_nav.nodes.drain import DrainLoop, Interrupted, lockstep_node_options
+from swarm_nav.nodes.drain import DrainLoop, Interrupted, StopSignals, lockstep_node_options
 from swarm_nav.nodes.ros_params import declare, declare_dataclass
 
 QOS = QoSProfile(
@@ -42,7 +41,7 @@ QOS = QoSProfile(
 
 
 class RobotNode(Node):
-    def __init__(self) -> None:
+    def __init__(self, stop: StopSignals) -> None:
         super().__init__("robot", **lockstep_node_options())
         self.robot_id = declare(self, "robot_id", 0, "this robot's id (0..65534)")
         role = declare(self, "role", "F", "T (target), D (must reach T) or F (forager)")
@@ -83,7 +82,7 @@ class RobotNode(Node):
             for sub in list(self.subscriptions):
                 if sub.topic_name == "/clock":
                     self.destroy_subscription(sub)
-        self.loop = DrainLoop(self)
+        self.loop = DrainLoop(self, stop)
         self.get_logger().info(
             f"robot {self.robot_id} role {self.role.name} algorithm "
             f"{self.controller_params.algorithm}")
@@ -163,21 +162,20 @@ class RobotNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
+    stop = StopSignals()  # before rclpy.init: no middleware thread takes a signal
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
-        node = RobotNode()
+        node = RobotNode(stop)
         node.run()
-    except (KeyboardInterrupt, Interrupted, ExternalShutdownException):
+    except Interrupted:
         pass
     except ValueError as exc:
         print(f"robot_node: {exc}", file=sys.stderr)
         return 2
     finally:
-        # Past this point only clean-up runs; rarely (about 1 trial in 20 at 12 robots) the
-        # middleware's teardown hangs, and rclpy's handler would swallow the supervisor's
-        # SIGTERM: let SIGTERM end the process (the summary is written first).
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        # The summary first: should the teardown after it hang, the supervisor's next signal
+        # ends the process at once (StopSignals) and nothing is lost.
         if node is not None:
             node.write_summary()
             node.loop.destroy()

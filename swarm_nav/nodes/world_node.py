@@ -22,9 +22,9 @@ import rclpy
 import yaml
 from geometry_msgs.msg import Point, TwistStamped
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import ColorRGBA
 from swarm_nav_msgs.msg import NavMessage, SensorFrame, TrialEvent, WorldState
@@ -35,7 +35,7 @@ from swarm_nav.core.params import WorldParams
 from swarm_nav.core.roster import roster_from_dicts
 from swarm_nav.core.validation import DropCounter
 from swarm_nav.nodes import cdr, convert
-from swarm_nav.nodes.drain import DrainLoop, Interrupted, lockstep_node_options
+from swarm_nav.nodes.drain import DrainLoop, Interrupted, StopSignals, lockstep_node_options
 from swarm_nav.nodes.ros_params import declare, declare_dataclass
 from swarm_nav.world.world import World, validate_roster
 
@@ -60,7 +60,7 @@ ROLE_COLORS = {
 
 
 class WorldNode(Node):
-    def __init__(self) -> None:
+    def __init__(self, stop: StopSignals) -> None:
         super().__init__("world", **lockstep_node_options())
         self.params: WorldParams = declare_dataclass(self, WorldParams())
         self.seed = declare(self, "seed", 1, "trial seed: the world's noise derives from it")
@@ -115,7 +115,7 @@ class WorldNode(Node):
             self.create_subscription(
                 TwistStamped, f"{t.robot_namespace(rid)}/cmd_vel",
                 lambda data, rid=rid: self._on_cmd(rid, data), DATA_QOS, raw=True)
-        self.loop = DrainLoop(self)
+        self.loop = DrainLoop(self, stop)
         self.wall_start = time.monotonic()
         self.first_tick_wall: float | None = None
         self.first_tick_unix: float | None = None
@@ -348,14 +348,15 @@ class WorldNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
+    stop = StopSignals()  # before rclpy.init: no middleware thread takes a signal
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     status = "error"
     try:
-        node = WorldNode()
+        node = WorldNode(stop)
         node.run()
         status = "finished"
-    except (KeyboardInterrupt, Interrupted, ExternalShutdownException):
+    except Interrupted:
         status = "interrupted"
     except ValueError as exc:  # bad parameters or roster: say which, exit 2 like a CLI
         print(f"world_node: {exc}", file=sys.stderr)

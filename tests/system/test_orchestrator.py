@@ -193,7 +193,12 @@ def test_sigint_leaves_no_child_and_a_readable_bag(tmp_path) -> None:
         time.sleep(0.2)
     assert children_of(out) == []
     data = json.loads((trial / "trial.json").read_text())
-    assert data["outcome"] == "error" and any("interrupted" in p for p in data["problems"])
+    assert data["outcome"] == "error" and data["problems"] == ["aborted: interrupted"]
+    # Every node stopped in order, by itself: none crashed, hung or had to be killed.
+    assert {p["name"]: p["exit_code"] for p in data["processes"]} == {
+        p["name"]: 0 for p in data["processes"]}
+    for log in (trial / "logs").glob("*.log"):
+        assert "Traceback" not in log.read_text(), log
     ticks = [m.tick for m in read_topic(trial / "bag", "/world/state")]
     assert len(ticks) > 10 and ticks == list(range(len(ticks)))
 
