@@ -60,12 +60,12 @@ class ProximitySensors:
         # for: t = (half - o * sign(d)) / |d| along each axis, o the ray's surface origin. A
         # ray parallel to an axis divides a positive number by zero there: +inf, never hit.
         origins = positions[:, None] + self._radius * directions
-        dx = directions.real
-        dy = directions.imag
+        # Both axes in one pass: a complex array viewed as floats is (x, y) pairs, (N, K, 2).
+        o = _as_xy(origins)
+        d = _as_xy(directions)
         with np.errstate(divide="ignore"):
-            tx = (self._half - origins.real * np.sign(dx)) / np.abs(dx)
-            ty = (self._half - origins.imag * np.sign(dy)) / np.abs(dy)
-        t = np.minimum(tx, ty)
+            t = (self._half - o * np.sign(d)) / np.abs(d)
+        t = np.minimum(t[..., 0], t[..., 1])
         # A surface origin already beyond a wall (a body pressed into it) reads zero.
         return np.maximum(t, 0.0, out=t)
 
@@ -87,9 +87,14 @@ class ProximitySensors:
         hit = half_chord2 >= 0.0
         half_chord = np.sqrt(np.where(hit, half_chord2, 0.0))
         # Behind the ray when even the far intersection is; an overlapping disc reads zero.
-        hit &= along - r + half_chord > 0.0
-        t = np.where(hit, np.maximum(along - r - half_chord, 0.0), np.inf)
-        # np.nonzero lists pairs grouped by i, so one reduceat gives each robot's nearest disc.
-        starts = np.flatnonzero(np.r_[True, i_idx[1:] != i_idx[:-1]])
-        rows = i_idx[starts]
-        reading[rows] = np.minimum(reading[rows], np.minimum.reduceat(t, starts, axis=0))
+        beyond_surface = along - r
+        hit &= beyond_surface + half_chord > 0.0
+        t = np.where(hit, np.maximum(beyond_surface - half_chord, 0.0), np.inf)
+        # Each ray keeps the nearest of its wall and every disc it meets. (The minimum of a set
+        # of numbers does not depend on the order they are taken in: none is NaN or -0.0.)
+        np.minimum.at(reading, i_idx, t)
+
+
+def _as_xy(values: np.ndarray) -> np.ndarray:
+    """A complex (N, K) array as an (N, K, 2) float view of its real and imaginary parts."""
+    return values.view(np.float64).reshape(*values.shape, 2)

@@ -114,6 +114,33 @@ def test_nearest_of_wall_and_robot_wins() -> None:
     assert readings[0][0] == pytest.approx(gap, abs=1e-12)
 
 
+def test_each_ray_reads_the_nearest_of_several_discs() -> None:
+    # A has a robot ahead (gap 0.02), one nearer ahead-left (on its 17 deg ray), one to its
+    # left (gap 0.005) and one behind; B, C and D each see A. Every ray reads its own
+    # nearest disc, whichever order the pairs come in.
+    a = (0.0, 0.0, 0.0)
+    ahead = (2 * R + 0.02, 0.0, 0.0)
+    left = (0.0, 2 * R + 0.005, 0.0)
+    behind = (-(2 * R + 0.01), 0.0, 0.0)
+    d17 = math.radians(17.0)
+    ahead_left = (
+        (R + 0.012) * math.cos(d17) + R * math.cos(d17),
+        (R + 0.012) * math.sin(d17) + R * math.sin(d17),
+        0.0,
+    )
+    angles = (0.0, 17.0, 90.0, 180.0)
+    poses = [a, ahead, left, behind, ahead_left]
+    readings = read(poses, angles_deg=angles)
+    for k, angle in enumerate(angles):
+        direction = math.radians(angle)
+        origin = (R * math.cos(direction), R * math.sin(direction))
+        nearest = min(ray_to_disc(origin, direction, p[:2]) for p in poses[1:])
+        assert readings[0][k] == pytest.approx(min(nearest, RANGE), abs=1e-12), angle
+    assert readings[0][1] == pytest.approx(0.012, abs=1e-12)  # ahead-left, not ahead
+    assert readings[0][2] == pytest.approx(0.005, abs=1e-12)
+    assert readings[0][3] == pytest.approx(0.01, abs=1e-12)
+
+
 def test_body_pressed_into_the_wall_reads_zero_not_negative() -> None:
     readings = read([(HALF - R + 0.001, 0.0, 0.0)], angles_deg=(0.0,))
     assert readings[0][0] == 0.0
