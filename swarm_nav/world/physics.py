@@ -186,16 +186,17 @@ class ArenaPhysics:
         """Set every robot's twist (body frame) for the next tick; entries of fixed robots are
         ignored. The values must already respect the wheel limits (see kinematics.clamp_twist).
         """
-        idx = self._moving_index
-        if idx.size == 0:
+        if not self._moving:
             return
-        v = np.asarray(linear_mps, dtype=np.float64)[idx]
-        w = np.asarray(angular_radps, dtype=np.float64)[idx]
+        v = np.asarray(linear_mps, dtype=np.float64)
+        w = np.asarray(angular_radps, dtype=np.float64)
         dt = self._dt
+        # Computed for every row, fixed robots included (their rows are skipped below): one
+        # numpy call per quantity, without first picking the moving rows out.
         # pymunk integrates positions before it solves velocities, so the first substep of a
         # tick still moves the robot with the velocity solved last; the new twist takes over
         # from the heading that substep leaves.
-        heading = self._pose[idx, 2] + self._velocity[idx, 2] * dt
+        heading = self._pose[:, 2] + self._velocity[:, 2] * dt
         cos_h = np.cos(heading)
         sin_h = np.sin(heading)
         half_step = (0.5 * dt) * w
@@ -207,13 +208,12 @@ class ArenaPhysics:
         straight = np.where(turning, 0.0, v)
         # The control body turns by w*dt before each solve; starting it half a substep behind
         # makes the solved velocity point along the chord of the substep it is applied over.
-        rows = np.stack(
-            (-half_step, w, straight * cos_h, straight * sin_h, radius * sin_h, -radius * cos_h),
-            axis=1,
-        ).tolist()
-        for control, pivot, (lead, rate, vel_x, vel_y, anchor_x, anchor_y) in zip(
-            self._controls, self._pivots, rows, strict=True
-        ):
+        columns = (
+            -half_step, w, straight * cos_h, straight * sin_h, radius * sin_h, -radius * cos_h
+        )
+        rows = list(zip(*[column.tolist() for column in columns], strict=True))
+        for i, control, pivot in zip(self._moving, self._controls, self._pivots, strict=True):
+            lead, rate, vel_x, vel_y, anchor_x, anchor_y = rows[i]
             _set_angle(control, lead)
             _set_angular_velocity(control, rate)
             _set_velocity(control, (vel_x, vel_y))
