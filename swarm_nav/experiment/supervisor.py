@@ -25,6 +25,21 @@ _PR_SET_PDEATHSIG = 1
 _libc = ctypes.CDLL(None, use_errno=True)
 
 
+def precompile_package() -> None:
+    """Byte-compile swarm_nav's own modules once, before a trial starts a dozen interpreters.
+
+    An editable install (and any source tree run with PYTHONDONTWRITEBYTECODE, as on our CI
+    machines) leaves no .pyc behind, so every node process compiled the modules it imports
+    again: about 30 ms of CPU per process, all of it during the start-up rush. Writing the
+    cache fails harmlessly where the tree is read-only (a packaged install has it already).
+    """
+    import compileall
+
+    package_dir = Path(__file__).resolve().parents[1]
+    with contextlib.suppress(OSError):
+        compileall.compile_dir(package_dir, quiet=2, workers=1)
+
+
 def _die_with_parent() -> None:  # runs in the child between fork and exec
     _libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 

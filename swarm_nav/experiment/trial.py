@@ -117,6 +117,7 @@ def run_trial_processes(
 ) -> dict[str, Any]:
     """Run one trial; returns the content of its trial.json (also written to trial_dir)."""
     trial_dir.mkdir(parents=True, exist_ok=True)
+    supervisor.precompile_package()
     params = write_params_file(spec, trial_dir, options)
     logs = trial_dir / "logs"
     robots_dir = trial_dir / "robots"

@@ -175,11 +175,14 @@ class WorldNode(Node):
     # --- outbound -----------------------------------------------------------------------------
 
     def _publish_tick(self, frames: dict[int, t.SensorFrame], snapshot: t.WorldSnapshot) -> None:
+        # The frames first: they are the tick's critical path (every robot waits for its own),
+        # while /clock and /world/state only feed the recorder and tools, so they go out while
+        # the robots compute. Each publish costs about 50 us of CPU here.
         tick = self.world.tick
-        self.clock_pub.publish(cdr.encode_clock(tick * self.period_ns))
-        self.state_pub.publish(cdr.encode_world_state(snapshot, self.period_ns))
         for rid, frame in frames.items():
             self.sensor_pubs[rid].publish(cdr.encode_sensor_frame(frame, self.period_ns))
+        self.clock_pub.publish(cdr.encode_clock(tick * self.period_ns))
+        self.state_pub.publish(cdr.encode_world_state(snapshot, self.period_ns))
         if self.markers_rate_hz > 0:
             now = time.monotonic()
             if now >= self.next_markers_wall:
