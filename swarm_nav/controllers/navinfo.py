@@ -123,7 +123,7 @@ class RelayEstimate:
         return self.status in (RelayStatus.FRESH, RelayStatus.HOLDING)
 
     def update(self, heard: Sequence[Reception], dt_s: float) -> None:
-        freshest = max((r.payload.freshness for r in heard), default=None)
+        freshest = max(r.payload.freshness for r in heard) if heard else None
         if freshest is not None and (
             self.status == RelayStatus.UNINFORMED or freshest > self.freshness
         ):

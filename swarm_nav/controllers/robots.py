@@ -16,6 +16,7 @@ import numpy as np
 from swarm_nav.core.params import ControllerParams, RobotPhysicsParams
 from swarm_nav.core.types import (
     CARDINALITY_UNKNOWN,
+    STOP,
     ControlOutput,
     NavPayload,
     Reception,
@@ -65,7 +66,7 @@ class TargetController:
         _check_step(self.robot_id, frame, dt_s)
         self.freshness += 1
         message = NavPayload(self.robot_id, Role.T, frame.tick, True, 0, self.freshness, 0.0)
-        return ControlOutput(VelocityCommand(0.0, 0.0), message)
+        return ControlOutput(STOP, message)
 
     def state(self) -> dict[str, Any]:
         return {

@@ -208,6 +208,8 @@ def sanitize_frame(
     roster: Collection[int] | None = None,
 ) -> SensorFrame:
     """The frame with every bad reception removed (and counted), for the in-process bus."""
+    if not frame.receptions:
+        return frame
     kept = list(_admitted(frame.receptions, frame.robot_id, counter, roster))
     if len(kept) == len(frame.receptions):
         return frame
