@@ -7,6 +7,9 @@ run_experiment.py exactly as a user runs it), reported as median and [min, max]:
 - lockstep real-time factor: sim seconds per wall second between tick 0 and the referee's end;
 - start-up: orchestrator launch to tick 0; shutdown: the world's exit to the last child reaped;
 - peak RSS (VmHWM) of a robot process, the world and the recorder, sampled from /proc;
+- CPU per tick of a robot process, the world and the recorder between tick 0 and the world's
+  exit, their CPU outside that window, and the machine's busy share in it (where the time
+  goes: with every core busy, the real-time factor is CPU-bound);
 - messages per second through the world node: (2 replies + 1 frame) per robot per tick,
   plus /clock and /world/state;
 - the in-process runner (no middleware) on the same trial as the upper reference, and the
@@ -57,47 +60,89 @@ def machine() -> dict:
     }
 
 
-class RssSampler(threading.Thread):
-    """Peak resident set (VmHWM) of each swarm_nav node process of one run directory."""
+CLK_TCK = os.sysconf("SC_CLK_TCK")
 
-    def __init__(self, marker: str) -> None:
+
+def _busy_jiffies() -> tuple[int, int]:
+    """(busy, total) CPU jiffies of the whole machine since boot, from /proc/stat."""
+    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    idle = fields[3] + fields[4]  # idle + iowait
+    return sum(fields) - idle, sum(fields)
+
+
+class ProcSampler(threading.Thread):
+    """Samples every swarm_nav node process of one run directory from /proc, every 0.1 s:
+    peak resident set (VmHWM) and CPU time (utime + stime, all threads) of each process, and
+    the machine's busy share. CPU is also snapshot when the world logs tick 0 and when the
+    world process is gone, so the run's share (tick 0 to the world's exit, within 0.1 s) is
+    told apart from start-up and teardown."""
+
+    def __init__(self, run_dir: Path) -> None:
         super().__init__(daemon=True)
-        self.marker = marker
-        self.peak_kb: dict[str, list[int]] = {"robot": [], "world": [], "recorder": []}
-        self._seen: dict[int, tuple[str, int]] = {}
+        self.marker = str(run_dir)
+        self.run_dir = run_dir
+        # pid -> [kind, hwm_kb, cpu_s, cpu_s at tick 0, cpu_s when the world exited]
+        self._seen: dict[int, list] = {}
+        self._tick0: tuple[int, int] | None = None
+        self._end: tuple[int, int] | None = None
         self.stop = threading.Event()
+
+    def _sample(self) -> None:
+        for entry in Path("/proc").iterdir():
+            if not entry.name.isdigit():
+                continue
+            try:
+                cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+                if self.marker not in cmd or "swarm_nav.nodes." not in cmd:
+                    continue
+                status = (entry / "status").read_text()
+                stat = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            kind = cmd.split("swarm_nav.nodes.")[1].split("_node")[0]
+            hwm = next((int(line.split()[1]) for line in status.splitlines()
+                        if line.startswith("VmHWM:")), 0)
+            cpu = (int(stat[11]) + int(stat[12])) / CLK_TCK
+            row = self._seen.setdefault(int(entry.name), [kind, 0, 0.0, None, None])
+            row[1], row[2] = max(row[1], hwm), cpu
 
     def run(self) -> None:
         while not self.stop.is_set():
-            for entry in Path("/proc").iterdir():
-                if not entry.name.isdigit():
-                    continue
-                try:
-                    cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-                    if self.marker not in cmd or "swarm_nav.nodes." not in cmd:
-                        continue
-                    status = (entry / "status").read_text()
-                except OSError:
-                    continue
-                kind = cmd.split("swarm_nav.nodes.")[1].split("_node")[0]
-                hwm = next((int(line.split()[1]) for line in status.splitlines()
-                            if line.startswith("VmHWM:")), 0)
-                self._seen[int(entry.name)] = (kind, max(hwm, self._seen.get(
-                    int(entry.name), ("", 0))[1]))
-            time.sleep(0.25)
+            self._sample()
+            if self._tick0 is None and any(
+                    "tick 0 after" in log.read_text(errors="replace")
+                    for log in self.run_dir.glob("trials/*/logs/world.log")):
+                self._tick0 = _busy_jiffies()
+                for row in self._seen.values():
+                    row[3] = row[2]
+            if self._tick0 is not None and self._end is None and not any(
+                    row[0] == "world" for pid, row in self._seen.items()
+                    if Path(f"/proc/{pid}").exists()):
+                self._end = _busy_jiffies()
+                for row in self._seen.values():
+                    row[4] = row[2]
+            time.sleep(0.1)
 
-    def result(self) -> dict[str, float]:
-        by_kind: dict[str, list[int]] = {}
-        for kind, kb in self._seen.values():
-            by_kind.setdefault(kind, []).append(kb)
-        return {kind: max(v) / 1024 for kind, v in by_kind.items()}
+    def result(self) -> dict:
+        by_kind: dict[str, list] = {}
+        for kind, hwm, cpu, cpu0, cpu1 in self._seen.values():
+            by_kind.setdefault(kind, []).append((hwm, cpu, cpu0, cpu1))
+        out: dict = {"rss_mb": {k: max(r[0] for r in v) / 1024 for k, v in by_kind.items()},
+                     "cpu_s": {}, "run_cpu_s": {}}
+        for kind, rows in by_kind.items():
+            out["cpu_s"][kind] = statistics.mean(r[1] for r in rows)
+            if all(r[2] is not None and r[3] is not None for r in rows):
+                out["run_cpu_s"][kind] = statistics.mean(r[3] - r[2] for r in rows)
+        if self._tick0 and self._end and self._end[1] > self._tick0[1]:
+            out["busy_run"] = (self._end[0] - self._tick0[0]) / (self._end[1] - self._tick0[1])
+        return out
 
 
 def one_trial(robots: int, sim_s: float, seed: int, work: Path) -> dict:
     out = work / f"n{robots:02d}-s{seed}"
     overrides = [f"populations=[{robots}]", f"timing.time_limit_s={sim_s}", f"seed={seed}",
                  "algorithms=[cardinality]"]
-    sampler = RssSampler(str(out))
+    sampler = ProcSampler(out)
     sampler.start()
     cmd = [sys.executable, str(REPO / "run_experiment.py"), "--out", str(out), "--quiet"]
     for o in overrides:
@@ -122,7 +167,7 @@ def one_trial(robots: int, sim_s: float, seed: int, work: Path) -> dict:
         "startup_s": data["startup_s"], "shutdown_s": data.get("shutdown_s"),
         "world_msgs_per_s": (3 * robots + 2) * ticks / wall_run if wall_run else None,
         "inprocess_rtf": oracle.sim_time_s / inproc_wall,
-        "rss_mb": sampler.result(),
+        **sampler.result(),
     }
 
 
@@ -165,6 +210,12 @@ def main() -> int:
                 [r["inprocess_rtf"] / r["rtf"] for r in runs if r["rtf"]])
             for kind in ("robot", "world", "recorder"):
                 row[f"rss_{kind}_mb"] = summary([r["rss_mb"].get(kind) for r in runs])
+                row[f"cpu_{kind}_s"] = summary([r["cpu_s"].get(kind) for r in runs])
+                # CPU per tick from tick 0 to the world's exit: where the time goes
+                row[f"run_cpu_{kind}_ms_per_tick"] = summary(
+                    [1000 * r["run_cpu_s"][kind] / r["ticks"] for r in runs
+                     if kind in r["run_cpu_s"] and r["ticks"]])
+            row["busy_run"] = summary([r.get("busy_run") for r in runs])
             row["world_tick_ms"] = summary([world_tick_ms(n, 7 + k) for k in range(args.runs)])
             row["runs"] = runs
             rows[n] = row
@@ -190,6 +241,32 @@ def main() -> int:
               f"{row['ratio_inprocess_to_ros']['median'] or 0:6.1f} | "
               f"{fmt(row['world_tick_ms'], 3):>20} | {row['world_msgs_per_s']['median'] or 0:8.0f}"
               f" | {rss('robot')}/{rss('world')}/{rss('recorder')}")
+    print()
+    print("CPU per process and tick from tick 0 to the world's exit (mean over processes of a")
+    print("kind), CPU outside that window (start-up and teardown), and the machine's busy share")
+    print("in the window:")
+    header = (f"{'robots':>6} | {'robot ms/tick':>14} | {'world ms/tick':>14} | "
+              f"{'recorder ms/tick':>16} | {'other CPU s robot/world/rec':>30} | busy")
+    print(header)
+    print("-" * len(header))
+    for n, row in rows.items():
+        def med(key: str, scale: float = 1.0, digits: int = 3, row: dict = row) -> str:
+            value = row[key]["median"]
+            return "-" if value is None else f"{value * scale:.{digits}f}"
+
+        def startup(kind: str, row: dict = row) -> str:
+            total = row[f"cpu_{kind}_s"]["median"]
+            per_tick = row[f"run_cpu_{kind}_ms_per_tick"]["median"]
+            if total is None or per_tick is None:
+                return "-"
+            ticks = statistics.median(r["ticks"] for r in row["runs"])
+            return f"{total - per_tick * ticks / 1000:.2f}"
+
+        print(f"{n:>6} | {med('run_cpu_robot_ms_per_tick'):>14} | "
+              f"{med('run_cpu_world_ms_per_tick'):>14} | "
+              f"{med('run_cpu_recorder_ms_per_tick'):>16} | "
+              f"{startup('robot') + '/' + startup('world') + '/' + startup('recorder'):>30} | "
+              f"{med('busy_run', 100.0, 1)} %")
     print(f"targets: {TARGETS}")
     print(f"wrote {args.out}")
     return 0
