@@ -9,9 +9,11 @@ like ros2cli. Ctrl-C ends either one cleanly with exit code 0.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import time
+from collections.abc import Iterator
 from typing import Any, TextIO
 
 from swarm_nav.tools import msg_yaml
@@ -69,18 +71,38 @@ def _quiet_broken_pipe() -> None:
     os.dup2(devnull, sys.stdout.fileno())
 
 
-def list_topics(domain_id: int | None, show_types: bool = False, count_only: bool = False,
-                verbose: bool = False, include_hidden: bool = False, spin_time_s: float = 1.0,
-                out: TextIO = sys.stdout) -> int:
+@contextlib.contextmanager
+def _graph_session(verb: str, domain_id: int | None) -> Iterator[tuple[Any, Any]]:
+    """(node, executor) of one verb's run. A Ctrl-C (also one that lands inside rclpy's C++
+    message conversion and surfaces as RuntimeError) and a closed pipe end the block quietly,
+    and the verb then returns EXIT_OK; the node and rclpy are torn down in every case."""
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
     init_rclpy(domain_id)
     node = None
     try:
-        node = _node("topics")
+        node = _node(verb)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        yield node, executor
+    except RuntimeError as exc:
+        if not interrupted_during(exc):
+            raise
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except BrokenPipeError:
+        _quiet_broken_pipe()
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def list_topics(domain_id: int | None, show_types: bool = False, count_only: bool = False,
+                verbose: bool = False, include_hidden: bool = False, spin_time_s: float = 1.0,
+                out: TextIO = sys.stdout) -> int:
+    with _graph_session("topics", domain_id) as (node, executor):
         topics = _visible(_discover(node, executor, spin_time_s), include_hidden)
         if count_only:
             _out(f"{len(topics)}\n", out)
@@ -90,20 +112,7 @@ def list_topics(domain_id: int | None, show_types: bool = False, count_only: boo
             lines = [f"{name} [{', '.join(types)}]" if show_types else name
                      for name, types in topics]
             _out("".join(f"{line}\n" for line in lines), out)
-        return EXIT_OK
-    except RuntimeError as exc:
-        if not interrupted_during(exc):
-            raise
-        return EXIT_OK
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return EXIT_OK
-    except BrokenPipeError:
-        _quiet_broken_pipe()
-        return EXIT_OK
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return EXIT_OK
 
 
 def _verbose_listing(node: Any, topics: list[tuple[str, list[str]]]) -> str:
@@ -160,19 +169,13 @@ def echo(domain_id: int | None, topic: str, type_name: str | None = None, once: 
     --timeout: give up after that many seconds; exit 1 if nothing was printed by then.
     """
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
     if not topic.startswith("/"):
         topic = "/" + topic
     if field is not None and not [p for p in field.split(".") if p]:
         raise ToolError(f"--field {field!r}: invalid field")
-    init_rclpy(domain_id)
-    node = None
     printed = 0
-    try:
-        node = _node("echo")
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
+    with _graph_session("echo", domain_id) as (node, executor):
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
         if type_name is None:
             types = _wait_for_type(node, executor, topic, deadline, err)
@@ -219,16 +222,4 @@ def echo(domain_id: int | None, topic: str, type_name: str | None = None, once: 
             err.write(f"echo: {failure[0]}\n")
             return EXIT_FAILURE
         return EXIT_OK if printed or deadline is None else EXIT_FAILURE
-    except RuntimeError as exc:
-        if not interrupted_during(exc):
-            raise
-        return EXIT_OK
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return EXIT_OK
-    except BrokenPipeError:
-        _quiet_broken_pipe()
-        return EXIT_OK
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return EXIT_OK  # interrupted, or the reader of stdout left
