@@ -22,6 +22,8 @@ velocities, so a new command acts one substep (10 ms by default) late, like a mo
 
 from __future__ import annotations
 
+import functools
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -57,6 +59,27 @@ _set_angle = pymunk.Body.angle.fset
 _set_angular_velocity = pymunk.Body.angular_velocity.fset
 _set_velocity = pymunk.Body.velocity.fset
 _set_anchor_a = pymunk.PivotJoint.anchor_a.fset
+
+# The one place that reaches past pymunk's public API. Those setters and Space.step are thin
+# Python wrappers around Chipmunk functions that pymunk calls through cffi; Space.step also
+# does bookkeeping this module never needs (deferred adds and removes, post-step callbacks:
+# nothing is added or removed after construction, and the bodies' masses are checked in
+# __init__). Calling the same Chipmunk functions on pymunk's own handles does the same work:
+# at 12 robots it saves about 3 us of setters and 5 us of stepping per tick, 3 % of an
+# in-process tick. When a pymunk release moves these internals the public API is used.
+try:
+    from pymunk._chipmunk import lib as _chipmunk
+
+    _DIRECT = (
+        _chipmunk.cpSpaceStep,
+        _chipmunk.cpBodySetAngle,
+        _chipmunk.cpBodySetAngularVelocity,
+        _chipmunk.cpBodySetVelocity,
+        _chipmunk.cpPivotJointSetAnchorA,
+    )
+    _HAVE_DIRECT = True
+except (ImportError, AttributeError):  # pragma: no cover - a pymunk without these internals
+    _HAVE_DIRECT = False
 
 
 class ArenaPhysics:
@@ -97,6 +120,9 @@ class ArenaPhysics:
         self._add_walls(arena, robot.friction)
 
         moment = pymunk.moment_for_circle(robot.mass_kg, 0.0, robot.radius_m)
+        # What Space.step would assert on its first call, which the direct calls bypass.
+        if not (0.0 < robot.mass_kg < math.inf and 0.0 < moment < math.inf):
+            raise ValueError(f"robot mass {robot.mass_kg} kg must be positive and finite")
         self._bodies: list[pymunk.Body] = []
         self._moving: list[int] = []
         self._controls: list[pymunk.Body] = []
@@ -132,7 +158,29 @@ class ArenaPhysics:
         self._velocity = np.zeros((self._count, 3))
         self._batch_columns: np.ndarray | None = None
         self.use_batch_reads(_HAVE_BATCH)
+        self.use_direct_calls(_HAVE_DIRECT)
         self._read_state()
+
+    def use_direct_calls(self, enabled: bool) -> None:
+        """Drive and step through Chipmunk directly (when available, see the note at the top)
+        or through pymunk's public API: the same Chipmunk calls either way, the same numbers.
+        """
+        space = getattr(self._space, "_space", None)
+        handles = [
+            (getattr(control, "_body", None), getattr(pivot, "_constraint", None))
+            for control, pivot in zip(self._controls, self._pivots, strict=True)
+        ]
+        if enabled and _HAVE_DIRECT and space is not None and all(
+            None not in pair for pair in handles
+        ):
+            step, set_angle, set_rate, set_velocity, set_anchor = _DIRECT
+            self._substep = functools.partial(step, space)
+            self._drive_handles = handles
+            self._setters = (set_angle, set_rate, set_velocity, set_anchor)
+        else:
+            self._substep = self._space.step
+            self._drive_handles = list(zip(self._controls, self._pivots, strict=True))
+            self._setters = (_set_angle, _set_angular_velocity, _set_velocity, _set_anchor_a)
 
     def use_batch_reads(self, enabled: bool) -> None:
         """Read body state through pymunk.batch (when available) or body by body; both give
@@ -212,19 +260,20 @@ class ArenaPhysics:
             -half_step, w, straight * cos_h, straight * sin_h, radius * sin_h, -radius * cos_h
         )
         rows = list(zip(*[column.tolist() for column in columns], strict=True))
-        for i, control, pivot in zip(self._moving, self._controls, self._pivots, strict=True):
+        set_angle, set_rate, set_velocity, set_anchor = self._setters
+        for i, (control, pivot) in zip(self._moving, self._drive_handles, strict=True):
             lead, rate, vel_x, vel_y, anchor_x, anchor_y = rows[i]
-            _set_angle(control, lead)
-            _set_angular_velocity(control, rate)
-            _set_velocity(control, (vel_x, vel_y))
-            _set_anchor_a(pivot, (anchor_x, anchor_y))
+            set_angle(control, lead)
+            set_rate(control, rate)
+            set_velocity(control, (vel_x, vel_y))
+            set_anchor(pivot, (anchor_x, anchor_y))
 
     def advance(self) -> None:
         """One control period in fixed substeps."""
-        step = self._space.step
+        substep = self._substep
         dt = self._dt
         for _ in range(self._substeps):
-            step(dt)
+            substep(dt)
         self._read_state()
 
     def _read_state(self) -> None:

@@ -206,3 +206,36 @@ def test_batch_and_per_body_state_reads_agree_bit_for_bit() -> None:
         runs.append((physics.poses.copy(), physics.velocities.copy()))
     assert runs[0][0].tobytes() == runs[1][0].tobytes()
     assert runs[0][1].tobytes() == runs[1][1].tobytes()
+
+
+def test_direct_chipmunk_calls_and_the_public_api_agree_bit_for_bit() -> None:
+    from swarm_nav.world.physics import ArenaPhysics
+
+    params = WorldParams()
+    # Two robots driven into each other and a third into a wall: contacts as well as driving.
+    start = np.array([(0.0, 0.0, 0.0), (0.1, 0.0, math.pi), (0.9, 0.5, 0.3), (-0.5, -0.5, 2.0)])
+    runs = []
+    for direct in (True, False):
+        physics = ArenaPhysics(
+            params.arena, params.robot, params.timing, start, [True, False, False, False]
+        )
+        physics.use_direct_calls(direct)
+        for k in range(40):
+            physics.drive(
+                np.array([0.0, 0.12, 0.1, -0.05]), np.array([0.0, 0.0, 0.5 * (k % 3), 3.0])
+            )
+            physics.advance()
+        runs.append((physics.poses.copy(), physics.velocities.copy()))
+    assert runs[0][0].tobytes() == runs[1][0].tobytes()
+    assert runs[0][1].tobytes() == runs[1][1].tobytes()
+
+
+def test_a_massless_robot_is_refused() -> None:
+    from swarm_nav.world.physics import ArenaPhysics
+
+    params = WorldParams()
+    with pytest.raises(ValueError, match="mass"):
+        ArenaPhysics(
+            params.arena, RobotPhysicsParams(mass_kg=0.0), params.timing,
+            np.zeros((1, 3)), [False],
+        )
