@@ -18,7 +18,7 @@ class Geometry:
     headings: np.ndarray  # (N,) complex unit vectors e^{i theta}
     theta: np.ndarray  # (N,) heading in rad, as given (not wrapped)
     offsets: np.ndarray  # (N, N) complex: offsets[i, j] = position j - position i
-    dist2: np.ndarray  # (N, N) squared centre distances, m^2
+    dist2: np.ndarray  # (N, N) squared centre distances, m^2; +inf on the diagonal
 
     @classmethod
     def of(cls, poses: np.ndarray) -> Geometry:
@@ -28,6 +28,9 @@ class Geometry:
         theta = poses[:, 2].copy()
         offsets = positions[None, :] - positions[:, None]
         dist2 = offsets.real * offsets.real + offsets.imag * offsets.imag
+        # No body is its own neighbour: with +inf on the diagonal every "within range" test
+        # (dist2 < range^2) leaves it out without clearing it again.
+        np.fill_diagonal(dist2, np.inf)
         return cls(positions, np.exp(1j * theta), theta, offsets, dist2)
 
     @property

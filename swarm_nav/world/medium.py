@@ -90,8 +90,7 @@ class IrMedium:
         candidate = geometry.dist2 <= params.ir_range_m * params.ir_range_m
         candidate &= sending[None, :]
         candidate &= np.asarray(can_receive, dtype=bool)[:, None]
-        np.fill_diagonal(candidate, False)
-        recv, send = np.nonzero(candidate)  # row-major: by receiver, then by sender
+        recv, send = candidate.nonzero()  # row-major: by receiver, then by sender
         if recv.size == 0:
             return EMPTY_DELIVERY
         seg = geometry.offsets[recv, send]  # receiver -> sender

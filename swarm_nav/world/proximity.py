@@ -71,8 +71,7 @@ class ProximitySensors:
 
     def _discs(self, geometry: Geometry, directions: np.ndarray, reading: np.ndarray) -> None:
         near = geometry.dist2 < self._reach * self._reach
-        np.fill_diagonal(near, False)
-        i_idx, j_idx = np.nonzero(near)
+        i_idx, j_idx = near.nonzero()
         if i_idx.size == 0:
             return
         # Disc j seen along ray (i, k): rotating the centre offset p_j - p_i into the ray's
@@ -97,4 +96,4 @@ class ProximitySensors:
 
 def _as_xy(values: np.ndarray) -> np.ndarray:
     """A complex (N, K) array as an (N, K, 2) float view of its real and imaginary parts."""
-    return values.view(np.float64).reshape(*values.shape, 2)
+    return values.view(np.float64).reshape((*values.shape, 2))
