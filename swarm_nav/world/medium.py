@@ -102,7 +102,9 @@ class IrMedium:
                 return EMPTY_DELIVERY
         true_range = np.sqrt(seg2)
         # The sender's direction in the receiver's frame: rotate by the receiver's -heading.
-        bearing = np.angle(seg * np.conj(geometry.headings[recv]))
+        # (np.arctan2 of the parts is what np.angle computes, without its Python wrapper.)
+        rotated = seg * np.conj(geometry.headings[recv])
+        bearing = np.arctan2(rotated.imag, rotated.real)
         measured_range = true_range
         if self._noisy:
             if rng is None:
@@ -148,14 +150,15 @@ class IrMedium:
         pairs = np.arange(recv.size)
         nearby[pairs, recv] = False
         nearby[pairs, send] = False
-        pair_idx, body_idx = np.nonzero(nearby)
+        pair_idx, body_idx = nearby.nonzero()
         blocked = np.zeros(recv.size, dtype=bool)
         if pair_idx.size == 0:
             return blocked
         rel = geometry.offsets[recv[pair_idx], body_idx]  # the body seen from the receiver
         line = seg[pair_idx]
         u = (rel * np.conj(line)).real / seg2[pair_idx]
-        np.clip(u, 0.0, 1.0, out=u)
+        # Clamped to the segment (np.clip's Python wrapper costs more than these two calls).
+        np.minimum(np.maximum(u, 0.0, out=u), 1.0, out=u)
         gap = rel - u * line
         hit = gap.real * gap.real + gap.imag * gap.imag < self._radius * self._radius
         blocked[pair_idx[hit]] = True
