@@ -21,6 +21,7 @@ from swarm_nav.tools.ros_env import ToolError, init_rclpy, interrupted_during
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
+PUBLISHER_WAIT_S = 5.0  # echo: how long to wait for a known topic's publishers to show
 
 
 def _node(verb: str) -> Any:
@@ -206,9 +207,13 @@ def echo(domain_id: int | None, topic: str, type_name: str | None = None, once: 
             out.flush()
             printed += 1
 
-        # The topic may be known from a subscriber first; its publishers' offer decides the QoS.
+        # The topic may be known from a subscriber first (the recorder's, say); its publishers'
+        # offer decides the QoS, and without it a transient_local history (the trial's events)
+        # would be missed. A busy graph can take seconds to show the publisher as well.
         publishers = node.get_publishers_info_by_topic(topic)
-        wait_until = time.monotonic() + 1.0
+        wait_until = time.monotonic() + PUBLISHER_WAIT_S
+        if deadline is not None:
+            wait_until = min(wait_until, deadline)
         while not publishers and time.monotonic() < wait_until:
             executor.spin_once(timeout_sec=0.05)
             publishers = node.get_publishers_info_by_topic(topic)
