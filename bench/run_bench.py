@@ -93,17 +93,26 @@ class ProcSampler(threading.Thread):
                 continue
             try:
                 cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-                if self.marker not in cmd or "swarm_nav.nodes." not in cmd:
+                if self.marker not in cmd:
+                    continue
+                if "swarm_nav.nodes." in cmd:
+                    kind = cmd.split("swarm_nav.nodes.")[1].split("_node")[0]
+                elif "swarm_nav.experiment.launcher" in cmd:
+                    # robots are forked by the launcher and keep its command line; the
+                    # launcher itself (another comm) lives for a fraction of a second
+                    comm = (entry / "comm").read_text().strip()
+                    kind = "robot" if comm.startswith("robot_") else "launcher"
+                else:
                     continue
                 status = (entry / "status").read_text()
                 stat = (entry / "stat").read_text().rsplit(")", 1)[1].split()
             except OSError:
                 continue
-            kind = cmd.split("swarm_nav.nodes.")[1].split("_node")[0]
             hwm = next((int(line.split()[1]) for line in status.splitlines()
                         if line.startswith("VmHWM:")), 0)
             cpu = (int(stat[11]) + int(stat[12])) / CLK_TCK
             row = self._seen.setdefault(int(entry.name), [kind, 0, 0.0, None, None])
+            row[0] = kind  # a forked robot is named only once it runs
             row[1], row[2] = max(row[1], hwm), cpu
 
     def run(self) -> None:

@@ -117,6 +117,10 @@ class RuntimeConfig(BaseModel):
     shutdown_timeout_s: float = Field(10.0, gt=0, description="wall seconds a node gets to "
                                                               "exit before it is killed")
     record: bool = Field(True, description="record every topic to an MCAP bag per trial")
+    robot_launch: Literal["fork", "exec"] = Field(
+        "fork", description="fork: robot processes are forked by a launcher that imported "
+                            "everything once (a faster start-up); exec: each robot is its own "
+                            "`python -m swarm_nav.nodes.robot_node`")
 
     coerce_floats = field_validator(
         "unresponsive_timeout_s", "startup_timeout_s", "trial_wall_timeout_s",

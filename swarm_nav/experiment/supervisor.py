@@ -6,15 +6,20 @@
 - Every child carries PR_SET_PDEATHSIG: should the orchestrator itself be killed (SIGKILL), the
   kernel sends each child SIGTERM, which rclpy turns into a clean shutdown.
 - A process-wide registry knows every live child, so a signal handler can stop all of them.
+- Robots are forked by a warm launcher (experiment/launcher.py says why) and then adopted:
+  the orchestrator is a child subreaper, so when the launcher exits its children become the
+  orchestrator's own, and are waited for and signalled like the others.
 """
 
 from __future__ import annotations
 
 import contextlib
 import ctypes
+import json
 import os
 import signal
 import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterable
@@ -22,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 _PR_SET_PDEATHSIG = 1
+_PR_SET_CHILD_SUBREAPER = 36
 _libc = ctypes.CDLL(None, use_errno=True)
 
 
@@ -44,12 +50,42 @@ def _die_with_parent() -> None:  # runs in the child between fork and exec
     _libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+class AdoptedProcess:
+    """The part of Popen's interface the supervisor uses, for a child this process adopted
+    (forked by the launcher, re-parented to us as the subreaper): poll, wait, pid."""
+
+    def __init__(self, pid: int) -> None:
+        self.pid = pid
+        self.returncode: int | None = None
+        self._lock = threading.Lock()  # one waitpid at a time: trial threads and Ctrl-C
+
+    def poll(self) -> int | None:
+        with self._lock:
+            if self.returncode is None:
+                try:
+                    pid, status = os.waitpid(self.pid, os.WNOHANG)
+                except ChildProcessError:  # not ours (never adopted) or reaped elsewhere
+                    self.returncode = -255
+                else:
+                    if pid:
+                        self.returncode = os.waitstatus_to_exitcode(status)
+            return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while (code := self.poll()) is None:
+            if deadline is not None and time.monotonic() >= deadline:
+                raise subprocess.TimeoutExpired(f"pid {self.pid}", timeout)
+            time.sleep(0.005)
+        return code
+
+
 @dataclass
 class Child:
     name: str
     argv: list[str]
     log_path: Path
-    popen: subprocess.Popen
+    popen: subprocess.Popen | AdoptedProcess
     started_wall: float
     robot_id: int | None = None
     role: str | None = None
@@ -71,7 +107,7 @@ class Child:
     def signal(self, sig: int) -> None:
         if self.alive():
             with contextlib.suppress(ProcessLookupError):
-                os.killpg(self.popen.pid, sig)  # the child leads its own process group
+                os.killpg(self.pid, sig)  # the child leads its own process group
 
 
 class Registry:
@@ -111,13 +147,75 @@ def spawn(name: str, argv: list[str], env: dict[str, str], log_path: Path, *,
     return child
 
 
+class LaunchError(RuntimeError):
+    """The launcher failed; `children` are the robots it did start (to be stopped)."""
+
+    def __init__(self, message: str, children: list[Child]) -> None:
+        super().__init__(message)
+        self.children = children
+
+
+def spawn_robots(requests: list[dict], env: dict[str, str], launcher_log: Path,
+                 label: str) -> list[Child]:
+    """Start robot processes through the warm launcher (experiment/launcher.py).
+
+    Each request: {"name", "argv" (robot_node's, from --ros-args on), "log_path", "robot_id",
+    "role"}. Returns one Child per request, in order, each a child of this process by the time
+    this returns. Raises LaunchError (naming the launcher's log) when the launcher fails.
+    `label` goes on the launcher's command line, which its robots share: `ps` and `pgrep -f`
+    then tell which trial a robot process belongs to (the trial directory).
+    """
+    _libc.prctl(_PR_SET_CHILD_SUBREAPER, 1)
+    for r in requests:
+        r["log_path"].parent.mkdir(parents=True, exist_ok=True)
+    message = json.dumps({"orchestrator_pid": os.getpid(), "processes": [
+        {"name": r["log_path"].stem, "argv": ["robot_node", *r["argv"]],
+         "log": str(r["log_path"])} for r in requests]})
+    argv = [sys.executable, "-m", "swarm_nav.experiment.launcher", "--for", label]
+    with open(launcher_log, "wb") as log:
+        launcher = subprocess.Popen(
+            argv, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log,
+            start_new_session=True, preexec_fn=_die_with_parent, close_fds=True)
+        launcher_child = Child("launcher", argv, launcher_log, launcher, time.time())
+        REGISTRY.add(launcher_child)  # a Ctrl-C now stops it too
+        try:
+            out, _ = launcher.communicate(message.encode(), timeout=120)
+        except subprocess.TimeoutExpired:
+            launcher.kill()
+            launcher.wait()
+            out = b""
+        finally:
+            REGISTRY.remove(launcher_child)
+    pids = {}
+    for line in out.decode(errors="replace").splitlines():
+        with contextlib.suppress(ValueError, KeyError, TypeError):
+            entry = json.loads(line)
+            pids[entry["name"]] = int(entry["pid"])
+    children = []
+    for r in requests:
+        pid = pids.get(r["log_path"].stem)
+        if pid is None:
+            continue
+        child = Child(r["name"], argv + r["argv"], r["log_path"], AdoptedProcess(pid),
+                      time.time(), r.get("robot_id"), r.get("role"))
+        REGISTRY.add(child)
+        children.append(child)
+    if launcher.returncode != 0 or len(children) != len(requests):
+        raise LaunchError(f"the robot launcher exited with code {launcher.returncode} after "
+                          f"starting {len(children)} of {len(requests)} robots; see "
+                          f"{launcher_log}", children)
+    return children
+
+
 def reap(child: Child) -> None:
-    if child.ended_wall is None and not child.alive():
+    if child.alive():
+        return
+    if child.ended_wall is None:
         child.ended_wall = time.time()
-    if child._log is not None and not child.alive():
+    if child._log is not None:
         child._log.close()
         child._log = None
-        REGISTRY.remove(child)
+    REGISTRY.remove(child)
 
 
 def stop(children: Iterable[Child], timeout_s: float) -> list[Child]:

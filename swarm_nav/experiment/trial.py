@@ -48,6 +48,7 @@ class RuntimeOptions:
     startup_timeout_s: float = 60.0
     trial_wall_timeout_s: float = 900.0
     shutdown_timeout_s: float = 10.0
+    robot_launch: str = "fork"  # or "exec" (config runtime.robot_launch)
 
 
 def _floats(value: Any) -> Any:
@@ -140,18 +141,31 @@ def run_trial_processes(
             recorder = supervisor.spawn(
                 "recorder", _node_argv("recorder_node", params), env, logs / "recorder.log")
             children.append(recorder)
-        for r in spec.roster:
-            ns = robot_namespace(r.robot_id)
-            argv = _node_argv(
-                "robot_node", params, "-r", f"__ns:={ns}", "-p", f"robot_id:={r.robot_id}",
-                "-p", f"role:={r.role.name}",
-                "-p", f"summary_file:={robots_dir / f'robot_{r.robot_id:02d}.json'}")
-            children.append(supervisor.spawn(
-                f"robot:{r.robot_id}", argv, env, logs / f"robot_{r.robot_id:02d}.log",
-                robot_id=r.robot_id, role=r.role.name))
         world = supervisor.spawn("world", _node_argv("world_node", params), env,
                                  logs / "world.log")
         children.append(world)
+        requests = [{
+            "name": f"robot:{r.robot_id}", "robot_id": r.robot_id, "role": r.role.name,
+            "log_path": logs / f"robot_{r.robot_id:02d}.log",
+            "argv": _node_argv(
+                "robot_node", params, "-r", f"__ns:={robot_namespace(r.robot_id)}",
+                "-p", f"robot_id:={r.robot_id}", "-p", f"role:={r.role.name}",
+                "-p", f"summary_file:={robots_dir / f'robot_{r.robot_id:02d}.json'}")}
+            for r in spec.roster]
+        if options.robot_launch == "fork":
+            for r in requests:
+                r["argv"] = r["argv"][r["argv"].index("--ros-args"):]
+            try:
+                children += supervisor.spawn_robots(requests, env, logs / "launcher.log",
+                                                    str(trial_dir))
+            except supervisor.LaunchError as exc:
+                children += exc.children
+                raise TrialAborted(str(exc)) from exc
+        else:
+            for r in requests:
+                children.append(supervisor.spawn(
+                    r["name"], r["argv"], env, r["log_path"], robot_id=r["robot_id"],
+                    role=r["role"]))
         deadline = time.monotonic() + options.trial_wall_timeout_s
         while world.alive():
             if stop_event.is_set():

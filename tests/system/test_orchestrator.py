@@ -48,7 +48,10 @@ def children_of(out: Path) -> list[int]:
             state = (entry / "stat").read_text().split()[2]
         except OSError:
             continue
-        if str(out) in cmdline and "swarm_nav.nodes" in cmdline and state != "Z":
+        # World and recorder run as `-m swarm_nav.nodes.*`; robots are forked by the launcher
+        # and share its command line (`-m swarm_nav.experiment.launcher --for TRIAL_DIR`).
+        node = "swarm_nav.nodes" in cmdline or "swarm_nav.experiment.launcher" in cmdline
+        if str(out) in cmdline and node and state != "Z":
             pids.append(int(entry.name))
     return pids
 
@@ -181,7 +184,7 @@ def test_sigint_leaves_no_child_and_a_readable_bag(tmp_path) -> None:
     try:
         trial = wait_for_first_tick(out)
         time.sleep(2.0)
-        assert children_of(out)
+        assert len(children_of(out)) == 6 + 2  # the default population, world and recorder
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=30)
     finally:
@@ -210,7 +213,7 @@ def test_sigkilled_orchestrator_leaves_no_orphan(tmp_path) -> None:
                   "--set", "algorithms=[random_walk]", "--set", CRAWL])
     try:
         trial = wait_for_first_tick(out)
-        assert children_of(out)
+        assert len(children_of(out)) == 6 + 2  # robots (forked, adopted), world, recorder
         proc.kill()
         proc.wait(timeout=10)
     finally:
@@ -235,8 +238,7 @@ def test_killed_robot_is_reported_and_trial_ends_by_referee(tmp_path) -> None:
     try:
         trial = wait_for_first_tick(out)
         victim = next(pid for pid in children_of(out)
-                      if "robot_id:=3 " in Path(f"/proc/{pid}/cmdline").read_bytes()
-                      .replace(b"\0", b" ").decode())
+                      if Path(f"/proc/{pid}/comm").read_text().strip() == "robot_03")
         os.kill(victim, signal.SIGKILL)
         proc.wait(timeout=300)
     finally:
