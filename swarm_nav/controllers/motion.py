@@ -43,10 +43,21 @@ def limit_velocity(
     v_wheel_max = limits.max_linear_mps
     half_axle = 0.5 * limits.axle_length_m
     w_max = limits.max_angular_radps
-    angular = min(max(angular_radps, -w_max), w_max)
+    angular = _clamp(angular_radps, w_max)
     room = max(0.0, v_wheel_max - abs(angular) * half_axle)
-    linear = min(max(linear_mps, -room), room)
+    linear = _clamp(linear_mps, room)
     return VelocityCommand(linear, angular)
+
+
+def _clamp(value: float, limit: float) -> float:
+    """value limited to [-limit, limit], limit >= 0: what min(max(value, -limit), limit) gives,
+    to the sign of a zero, with two comparisons instead of two builtin calls (every robot
+    clamps its command every tick)."""
+    if value > limit:
+        return limit
+    if value < -limit:
+        return -limit
+    return value
 
 
 def steer_toward(point: Point, cruise_mps: float, heading_gain: float) -> tuple[float, float]:

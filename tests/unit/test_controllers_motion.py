@@ -54,6 +54,23 @@ def test_limit_velocity(request_vw: tuple[float, float], expected_vw: tuple[floa
     assert within_wheel_limits(cmd)
 
 
+def test_limit_velocity_matches_the_min_max_formula_bit_for_bit() -> None:
+    """limit_velocity against its definition written with min/max, on random requests and on
+    the edges: at the limits, zeros of both signs, huge values."""
+    half_axle, w_max = 0.5 * LIMITS.axle_length_m, LIMITS.max_angular_radps
+    draw = np.random.default_rng(3)
+    edges = [0.0, -0.0, V_MAX, -V_MAX, W_MAX, -W_MAX, 1e300, -1e300, 1e-300]
+    requests = [(v, w) for v in edges for w in edges]
+    requests += [tuple(draw.uniform(-2 * W_MAX, 2 * W_MAX, 2).tolist()) for _ in range(2000)]
+    requests += [(float(draw.uniform(-0.2, 0.2)), w) for w in edges for _ in range(20)]
+    for v, w in requests:
+        angular = min(max(w, -w_max), w_max)
+        room = max(0.0, LIMITS.max_linear_mps - abs(angular) * half_axle)
+        want = (min(max(v, -room), room), angular)
+        got = limit_velocity(v, w, LIMITS)
+        assert repr((got.linear_mps, got.angular_radps)) == repr(want), (v, w)
+
+
 def test_limit_velocity_never_exceeds_wheel_speed() -> None:
     rng = np.random.default_rng(0)
     for v, w in rng.uniform(-1.0, 1.0, size=(2000, 2)) * (0.5, 20.0):
