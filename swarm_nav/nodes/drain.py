@@ -111,6 +111,18 @@ class DrainLoop:
         self._wake = stop.attach(node.context)
         self._wait_set = None
         self._subscriptions: list[Subscription] = []
+        # Per subscription, looked up once (not on every wake of every tick): its handle, the
+        # pointer the wait set reports it by, and what taking and dispatching a message needs.
+        self._entries: list[tuple] = []
+
+    def _refresh(self, subs: list[Subscription]) -> None:
+        self._subscriptions = subs
+        self._wait_set = _rclpy.WaitSet(len(subs), 1, 0, 0, 0, 0, self._node.context.handle)
+        self._entries = [
+            (sub.handle, sub.handle.pointer, sub.msg_type, sub.raw, sub.callback,
+             sub._callback_type is Subscription.CallbackType.MessageOnly)
+            for sub in subs
+        ]
 
     def spin_once(self, timeout_s: float) -> int:
         """Wait up to timeout_s for data, then dispatch everything ready. Returns the count.
@@ -119,37 +131,37 @@ class DrainLoop:
         """
         self._stop.check()
         subs = list(self._node.subscriptions)
-        if self._wait_set is None or len(subs) != len(self._subscriptions):
-            self._wait_set = _rclpy.WaitSet(len(subs), 1, 0, 0, 0, 0, self._node.context.handle)
-        self._subscriptions = subs
+        if self._wait_set is None or subs != self._subscriptions:
+            self._refresh(subs)
         wait_set = self._wait_set
         wait_set.clear_entities()
-        for sub in self._subscriptions:
-            wait_set.add_subscription(sub.handle)
+        for entry in self._entries:
+            wait_set.add_subscription(entry[0])
         wait_set.add_guard_condition(self._wake.handle)
         wait_set.wait(max(0, int(timeout_s * 1e9)))
         self._stop.check()
-        ready = set(wait_set.get_ready_entities("subscription"))
+        ready = wait_set.get_ready_entities("subscription")
+        if not ready:
+            return 0
         dispatched = 0
-        for sub in self._subscriptions:
-            if sub.handle.pointer in ready:
-                dispatched += self._drain(sub)
+        for entry in self._entries:
+            if entry[1] in ready:
+                dispatched += self._drain(*entry)
         return dispatched
 
     @staticmethod
-    def _drain(sub: Subscription) -> int:
+    def _drain(handle, _pointer, msg_type, raw, callback, message_only) -> int:
         count = 0
-        message_only = sub._callback_type is Subscription.CallbackType.MessageOnly
         while True:
-            with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            with handle:
+                taken = handle.take_message(msg_type, raw)
             if taken is None:
                 return count
             count += 1
             if message_only:
-                sub.callback(taken[0])
+                callback(taken[0])
             else:
-                sub.callback(*taken)
+                callback(*taken)
 
     def destroy(self) -> None:
         # The wait set holds raw pointers to the subscriptions: let go of it before the node
@@ -158,8 +170,8 @@ class DrainLoop:
             self._wait_set.clear_entities()
             self._wait_set = None
         self._subscriptions = []
+        self._entries = []
         self._stop.detach()
-
 
 
 def lockstep_node_options() -> dict:
