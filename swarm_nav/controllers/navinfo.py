@@ -55,7 +55,7 @@ def cardinality_from_heard(fresh: Sequence[Reception]) -> int:
     1 + the least known cardinality heard, else unknown."""
     if any(r.payload.role == Role.T for r in fresh):
         return 1
-    known = [heard_cardinality(r) for r in fresh if heard_cardinality(r) <= CARDINALITY_MAX]
+    known = [c for c in map(heard_cardinality, fresh) if c <= CARDINALITY_MAX]
     if not known:
         return CARDINALITY_UNKNOWN
     # A chain longer than CARDINALITY_MAX cannot exist; clamping keeps our own message valid.

@@ -108,7 +108,9 @@ def check_reception(
         return OWN_ID
     if roster is not None and sender_id not in roster:
         return UNKNOWN_SENDER
-    if not _is_int(role) or int(role) not in _ROLE_VALUES:
+    # A Role member (what a domain Reception carries) is a valid role by construction; the
+    # generic checks cost a third of this function.
+    if type(role) is not Role and (not _is_int(role) or int(role) not in _ROLE_VALUES):
         return BAD_ROLE
     if not _is_int(tick) or tick < 0:
         return BAD_TICK

@@ -57,6 +57,7 @@ def check(roster: set[int] | None = None, **changes: Any) -> str | None:
         pytest.param({"role": -1}, None, "bad_role", id="role-negative"),
         pytest.param({"role": 2.0}, None, "bad_role", id="role-float"),
         pytest.param({"role": Role.T}, None, None, id="role-enum-ok"),
+        pytest.param({"role": Role.F}, None, None, id="role-enum-F-ok"),
         pytest.param({"role": 0}, None, None, id="role-T-ok"),
         pytest.param({"role": 1}, None, None, id="role-D-ok"),
         pytest.param({"tick": -3}, None, "bad_tick", id="negative-tick"),
