@@ -84,7 +84,8 @@ class ProximitySensors:
         across = local.imag
         half_chord2 = (r * r) - across * across
         hit = half_chord2 >= 0.0
-        half_chord = np.sqrt(np.where(hit, half_chord2, 0.0))
+        # (Negative where the ray's line misses the disc; r^2 - x can never be -0.0 or NaN.)
+        half_chord = np.sqrt(np.maximum(half_chord2, 0.0))
         # Behind the ray when even the far intersection is; an overlapping disc reads zero.
         beyond_surface = along - r
         hit &= beyond_surface + half_chord > 0.0
