@@ -236,37 +236,37 @@ class ArenaPhysics:
         """
         if not self._moving:
             return
-        v = np.asarray(linear_mps, dtype=np.float64)
-        w = np.asarray(angular_radps, dtype=np.float64)
         dt = self._dt
-        # Computed for every row, fixed robots included (their rows are skipped below): one
-        # numpy call per quantity, without first picking the moving rows out.
+        half_dt = 0.5 * dt
+        angular = np.asarray(angular_radps, dtype=np.float64)
         # pymunk integrates positions before it solves velocities, so the first substep of a
         # tick still moves the robot with the velocity solved last; the new twist takes over
-        # from the heading that substep leaves.
+        # from the heading that substep leaves. The sines and cosines for the whole swarm in
+        # numpy, the rest per robot in plain floats (the same IEEE operations, in the same
+        # order, as whole-array numpy would do them, without a dozen numpy calls per tick).
         heading = self._pose[:, 2] + self._velocity[:, 2] * dt
-        cos_h = np.cos(heading)
-        sin_h = np.sin(heading)
-        half_step = (0.5 * dt) * w
-        turning = np.abs(w) > _STRAIGHT_BELOW_RADPS
-        # ICR offset v/w shortened by the chord factor sin(h)/h of a substep's half-angle h,
-        # so a substep's straight move spans exactly its arc; w^2 = inf leaves straight
-        # drivers with no offset.
-        radius = (2.0 * v * np.sin(half_step)) / (np.where(turning, w * w, np.inf) * dt)
-        straight = np.where(turning, 0.0, v)
-        # The control body turns by w*dt before each solve; starting it half a substep behind
-        # makes the solved velocity point along the chord of the substep it is applied over.
-        columns = (
-            -half_step, w, straight * cos_h, straight * sin_h, radius * sin_h, -radius * cos_h
-        )
-        rows = list(zip(*[column.tolist() for column in columns], strict=True))
+        cos_heading = np.cos(heading).tolist()
+        sin_heading = np.sin(heading).tolist()
+        sin_half_turn = np.sin(half_dt * angular).tolist()
+        linear_list = np.asarray(linear_mps, dtype=np.float64).tolist()
+        angular_list = angular.tolist()
         set_angle, set_rate, set_velocity, set_anchor = self._setters
         for i, (control, pivot) in zip(self._moving, self._drive_handles, strict=True):
-            lead, rate, vel_x, vel_y, anchor_x, anchor_y = rows[i]
-            set_angle(control, lead)
-            set_rate(control, rate)
-            set_velocity(control, (vel_x, vel_y))
-            set_anchor(pivot, (anchor_x, anchor_y))
+            v, w = linear_list[i], angular_list[i]
+            cos_h, sin_h = cos_heading[i], sin_heading[i]
+            # ICR offset v/w shortened by the chord factor sin(h)/h of a substep's half-angle
+            # h, so a substep's straight move spans exactly its arc; a straight driver divides
+            # by w^2 = inf and gets no offset.
+            turning = abs(w) > _STRAIGHT_BELOW_RADPS
+            radius = (2.0 * v * sin_half_turn[i]) / ((w * w if turning else math.inf) * dt)
+            straight = 0.0 if turning else v
+            # The control body turns by w*dt before each solve; starting it half a substep
+            # behind makes the solved velocity point along the chord of the substep it is
+            # applied over.
+            set_angle(control, -(half_dt * w))
+            set_rate(control, w)
+            set_velocity(control, (straight * cos_h, straight * sin_h))
+            set_anchor(pivot, (radius * sin_h, -radius * cos_h))
 
     def advance(self) -> None:
         """One control period in fixed substeps."""
