@@ -93,6 +93,11 @@ class RelayStatus(enum.Enum):
     EXPIRED = "expired"  # held too long: silent until something fresher arrives
 
 
+# The statuses in which a robot transmits. (A module constant: looking enum members up on
+# their class is slow in Python 3.11, and every robot asks this every tick.)
+_ON_AIR = (RelayStatus.FRESH, RelayStatus.HOLDING)
+
+
 class RelayEstimate:
     """A robot's estimate of the way to T: freshness, effective distance, cardinality.
 
@@ -120,7 +125,7 @@ class RelayEstimate:
 
     @property
     def emitting(self) -> bool:
-        return self.status in (RelayStatus.FRESH, RelayStatus.HOLDING)
+        return self.status in _ON_AIR
 
     def update(self, heard: Sequence[Reception], dt_s: float) -> None:
         freshest = max(r.payload.freshness for r in heard) if heard else None
@@ -134,7 +139,7 @@ class RelayEstimate:
             self.age_s = 0.0
             self.status = RelayStatus.FRESH
             return
-        if self.status in (RelayStatus.FRESH, RelayStatus.HOLDING):
+        if self.status in _ON_AIR:
             self.age_s += dt_s
             self.status = RelayStatus.HOLDING
             fresh = comparably_fresh(heard, self.freshness, self._window)
