@@ -146,10 +146,9 @@ class IrMedium:
         # range + radius of the receiver can touch the segment: test those (pair, body)
         # triplets only, which keeps large swarms from paying pairs x bodies.
         reach = self._params.ir_range_m + self._radius
-        nearby = geometry.dist2[recv] < reach * reach  # (P, N)
-        pairs = np.arange(recv.size)
-        nearby[pairs, recv] = False
-        nearby[pairs, send] = False
+        # (P, N); the receiver itself is already out (dist2 is +inf on the diagonal).
+        nearby = geometry.dist2[recv] < reach * reach
+        nearby[np.arange(recv.size), send] = False
         pair_idx, body_idx = nearby.nonzero()
         blocked = np.zeros(recv.size, dtype=bool)
         if pair_idx.size == 0:
