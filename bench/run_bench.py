@@ -12,8 +12,8 @@ run_experiment.py exactly as a user runs it), reported as median and [min, max]:
   goes: with every core busy, the real-time factor is CPU-bound);
 - messages per second through the world node: (2 replies + 1 frame) per robot per tick,
   plus /clock and /world/state;
-- the in-process runner (no middleware) on the same trial as the upper reference, and the
-  ratio between the two;
+- the in-process runner (no middleware) on the same trial as the upper reference (the median
+  of 3 repeats of each trial, set-up included), and the ratio between the two;
 - world compute per tick (physics, proximity, IR medium, referee) from bench/world_step.py.
 The benchmarks are not tests: nothing here asserts; it prints and writes numbers.
 """
@@ -40,6 +40,7 @@ from swarm_nav.core.roster import roster_from_dicts  # noqa: E402
 from swarm_nav.experiment.config import load_experiment  # noqa: E402
 from swarm_nav.experiment.inprocess import run_trial  # noqa: E402
 
+INPROCESS_REPEATS = 3  # the in-process run takes a fraction of a second: median of 3 per trial
 TARGETS = {"rtf_12": 30.0, "rtf_24": 15.0, "world_tick_ms_12": 0.3, "inprocess_rtf_12": 500.0,
            "startup_s_12": 3.0, "robot_rss_mb": 80.0}
 
@@ -164,10 +165,13 @@ def one_trial(robots: int, sim_s: float, seed: int, work: Path) -> dict:
     (trial,) = sorted((out / "trials").iterdir())
     data = json.loads((trial / "trial.json").read_text())
     experiment = load_experiment(None, overrides)
-    t0 = time.perf_counter()
-    oracle = run_trial(experiment.world_params(), experiment.controller_params("cardinality"),
-                       roster_from_dicts(data["roster"]), data["seed"])
-    inproc_wall = time.perf_counter() - t0
+    walls = []
+    for _ in range(INPROCESS_REPEATS):
+        t0 = time.perf_counter()
+        oracle = run_trial(experiment.world_params(), experiment.controller_params("cardinality"),
+                           roster_from_dicts(data["roster"]), data["seed"])
+        walls.append(time.perf_counter() - t0)
+    inproc_wall = statistics.median(walls)
     ticks = data["ticks"]
     wall_run = data["wall_run_s"]
     return {

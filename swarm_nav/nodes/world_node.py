@@ -283,8 +283,8 @@ class WorldNode(Node):
         self.pending_tx.clear()
         self.pending_cmd.clear()
         published = last_send = time.monotonic()
+        live = self.world.responsive_ids  # changes only below, right before the loop ends
         while True:
-            live = self.world.responsive_ids
             waiting = [r for r in live if r not in self.pending_tx or r not in self.pending_cmd]
             if not waiting:
                 break
