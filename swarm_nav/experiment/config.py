@@ -121,6 +121,10 @@ class RuntimeConfig(BaseModel):
         "fork", description="fork: robot processes are forked by a launcher that imported "
                             "everything once (a faster start-up); exec: each robot is its own "
                             "`python -m swarm_nav.nodes.robot_node`")
+    sched_batch: bool = Field(
+        True, description="run robots and the recorder as SCHED_BATCH, so that a robot woken by "
+                          "its frame does not preempt the world, the lockstep's critical path "
+                          "(a faster tick; no privilege needed)")
 
     coerce_floats = field_validator(
         "unresponsive_timeout_s", "startup_timeout_s", "trial_wall_timeout_s",

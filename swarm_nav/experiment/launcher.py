@@ -9,15 +9,17 @@ short. The world and the recorder are started as ordinary processes.
 
 Protocol (used by supervisor.spawn_robots): the orchestrator, which has made itself a child
 subreaper, sends one JSON object on stdin, {"orchestrator_pid": P, "processes": [{"name",
-"argv", "log"}, ...]}; the launcher forks one child per entry, prints {"name", "pid"} per line
-on stdout, and exits. Its children are then re-parented to the orchestrator, which waits for
-them like for any child of its own. Each child, before it runs robot_node.main(argv):
+"argv", "log", "sched_batch"}, ...]}; the launcher forks one child per entry, prints
+{"name", "pid"} per line on stdout, and exits. Its children are then re-parented to the
+orchestrator, which waits for them like for any child of its own. Each child, before it
+runs robot_node.main(argv):
 - leads a session of its own (a terminal's Ctrl-C reaches only the orchestrator);
 - writes stdout and stderr to its log file and reads nothing;
 - waits until it has been adopted by the orchestrator and only then sets PR_SET_PDEATHSIG, so
   that it dies with the orchestrator (set earlier, the launcher's own exit would fire it);
 - names its thread after the robot (`ps -o comm`, `top`: robot_03), since its command line
-  is the launcher's (`... swarm_nav.experiment.launcher --for TRIAL_DIR`).
+  is the launcher's (`... swarm_nav.experiment.launcher --for TRIAL_DIR`);
+- becomes SCHED_BATCH when asked to (supervisor.set_sched_batch says why).
 """
 
 from __future__ import annotations
@@ -56,6 +58,8 @@ def _become(process: dict, orchestrator_pid: int, libc: ctypes.CDLL) -> int:
     if os.getppid() != orchestrator_pid:  # the orchestrator died before the line above
         return EXIT_NOT_ADOPTED
     libc.prctl(_PR_SET_NAME, process["name"].encode()[:15])
+    if process.get("sched_batch"):
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))  # supervisor says why
     from swarm_nav.nodes import robot_node
 
     return robot_node.main(process["argv"])

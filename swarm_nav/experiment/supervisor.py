@@ -50,6 +50,25 @@ def _die_with_parent() -> None:  # runs in the child between fork and exec
     _libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+def set_sched_batch() -> None:
+    """This process (and the threads it starts from now on) becomes SCHED_BATCH.
+
+    Why: in lockstep the world is the tick's critical path. It publishes every robot's frame
+    one after the other, and each frame wakes a robot. A normal woken task may preempt the
+    running one, so the world was preempted again and again while publishing the rest. A batch
+    task does not preempt on wake-up (Linux's fair scheduler); it gets the same CPU share, but
+    runs on another core or once the world waits. Measured (12 / 24 robots, recorded): the world's
+    publishing phase went from 1.6-1.8 / 4.0-5.2 ms to 0.8-1.0 / 2.1-2.5 ms per tick, and
+    the real-time factor from 29-31x / 10-11x to 33-34x / 13-14x. No privilege is needed.
+    """
+    os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+
+
+def _die_with_parent_batch() -> None:
+    _die_with_parent()
+    set_sched_batch()
+
+
 class AdoptedProcess:
     """The part of Popen's interface the supervisor uses, for a child this process adopted
     (forked by the launcher, re-parented to us as the subreaper): poll, wait, pid."""
@@ -135,12 +154,14 @@ REGISTRY = Registry()
 
 
 def spawn(name: str, argv: list[str], env: dict[str, str], log_path: Path, *,
-          robot_id: int | None = None, role: str | None = None) -> Child:
+          robot_id: int | None = None, role: str | None = None,
+          sched_batch: bool = False) -> Child:
     log_path.parent.mkdir(parents=True, exist_ok=True)
     log = open(log_path, "wb")  # noqa: SIM115 - closed when the child is reaped
     popen = subprocess.Popen(
         argv, env=env, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-        start_new_session=True, preexec_fn=_die_with_parent, close_fds=True,
+        start_new_session=True, close_fds=True,
+        preexec_fn=_die_with_parent_batch if sched_batch else _die_with_parent,
     )
     child = Child(name, argv, log_path, popen, time.time(), robot_id, role, _log=log)
     REGISTRY.add(child)
@@ -156,21 +177,22 @@ class LaunchError(RuntimeError):
 
 
 def spawn_robots(requests: list[dict], env: dict[str, str], launcher_log: Path,
-                 label: str) -> list[Child]:
+                 label: str, sched_batch: bool = False) -> list[Child]:
     """Start robot processes through the warm launcher (experiment/launcher.py).
 
     Each request: {"name", "argv" (robot_node's, from --ros-args on), "log_path", "robot_id",
     "role"}. Returns one Child per request, in order, each a child of this process by the time
     this returns. Raises LaunchError (naming the launcher's log) when the launcher fails.
     `label` goes on the launcher's command line, which its robots share: `ps` and `pgrep -f`
-    then tell which trial a robot process belongs to (the trial directory).
+    then tell which trial a robot process belongs to (the trial directory). `sched_batch`:
+    each robot makes itself SCHED_BATCH (set_sched_batch says why).
     """
     _libc.prctl(_PR_SET_CHILD_SUBREAPER, 1)
     for r in requests:
         r["log_path"].parent.mkdir(parents=True, exist_ok=True)
     message = json.dumps({"orchestrator_pid": os.getpid(), "processes": [
         {"name": r["log_path"].stem, "argv": ["robot_node", *r["argv"]],
-         "log": str(r["log_path"])} for r in requests]})
+         "log": str(r["log_path"]), "sched_batch": sched_batch} for r in requests]})
     argv = [sys.executable, "-m", "swarm_nav.experiment.launcher", "--for", label]
     with open(launcher_log, "wb") as log:
         launcher = subprocess.Popen(

@@ -59,7 +59,7 @@ def runtime_options(experiment: Experiment, record: bool | None = None) -> Runti
         mode=r.mode, record=r.record if record is None else record,
         unresponsive_timeout_s=r.unresponsive_timeout_s, startup_timeout_s=r.startup_timeout_s,
         trial_wall_timeout_s=r.trial_wall_timeout_s, shutdown_timeout_s=r.shutdown_timeout_s,
-        robot_launch=r.robot_launch)
+        robot_launch=r.robot_launch, sched_batch=r.sched_batch)
 
 
 def csv_row(result: dict) -> dict:

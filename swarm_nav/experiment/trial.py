@@ -49,6 +49,7 @@ class RuntimeOptions:
     trial_wall_timeout_s: float = 900.0
     shutdown_timeout_s: float = 10.0
     robot_launch: str = "fork"  # or "exec" (config runtime.robot_launch)
+    sched_batch: bool = True  # robots and recorder SCHED_BATCH (supervisor.set_sched_batch)
 
 
 def _floats(value: Any) -> Any:
@@ -139,7 +140,8 @@ def run_trial_processes(
     try:
         if options.record:
             recorder = supervisor.spawn(
-                "recorder", _node_argv("recorder_node", params), env, logs / "recorder.log")
+                "recorder", _node_argv("recorder_node", params), env, logs / "recorder.log",
+                sched_batch=options.sched_batch)
             children.append(recorder)
         world = supervisor.spawn("world", _node_argv("world_node", params), env,
                                  logs / "world.log")
@@ -157,7 +159,7 @@ def run_trial_processes(
                 r["argv"] = r["argv"][r["argv"].index("--ros-args"):]
             try:
                 children += supervisor.spawn_robots(requests, env, logs / "launcher.log",
-                                                    str(trial_dir))
+                                                    str(trial_dir), options.sched_batch)
             except supervisor.LaunchError as exc:
                 children += exc.children
                 raise TrialAborted(str(exc)) from exc
@@ -165,7 +167,7 @@ def run_trial_processes(
             for r in requests:
                 children.append(supervisor.spawn(
                     r["name"], r["argv"], env, r["log_path"], robot_id=r["robot_id"],
-                    role=r["role"]))
+                    role=r["role"], sched_batch=options.sched_batch))
         deadline = time.monotonic() + options.trial_wall_timeout_s
         while world.alive():
             if stop_event.is_set():

@@ -32,7 +32,7 @@ def test_forked_robots_are_adopted_named_and_reaped(tmp_path, ros_env) -> None:
                   "-p", f"summary_file:={tmp_path / 'robot_08.json'}"]},
     ]
     bad, good = supervisor.spawn_robots(requests, ros_env, tmp_path / "launcher.log",
-                                        str(tmp_path))
+                                        str(tmp_path), sched_batch=True)
     try:
         assert [c.name for c in (bad, good)] == ["robot:7", "robot:8"]
         assert bad.popen.wait(timeout=30) == 2
@@ -40,6 +40,7 @@ def test_forked_robots_are_adopted_named_and_reaped(tmp_path, ros_env) -> None:
         assert good.alive() and _ppid(good.pid) == os.getpid()  # adopted: ours to wait for
         assert Path(f"/proc/{good.pid}/comm").read_text().strip() == "robot_08"
         assert str(tmp_path) in Path(f"/proc/{good.pid}/cmdline").read_text()
+        assert os.sched_getscheduler(good.pid) == os.SCHED_BATCH
         assert supervisor.stop([good], timeout_s=10) == []
         assert good.returncode == 0
         summary = json.loads((tmp_path / "robot_08.json").read_text())

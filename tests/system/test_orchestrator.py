@@ -56,6 +56,14 @@ def children_of(out: Path) -> list[int]:
     return pids
 
 
+def _kind(pid: int) -> str:
+    if Path(f"/proc/{pid}/comm").read_text().startswith("robot_"):
+        return "robot"
+    cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().decode()
+    return "world" if "world_node" in cmdline else "recorder" if "recorder_node" in cmdline \
+        else cmdline
+
+
 def wait_for_first_tick(out: Path, timeout: float = 60) -> Path:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -184,7 +192,12 @@ def test_sigint_leaves_no_child_and_a_readable_bag(tmp_path) -> None:
     try:
         trial = wait_for_first_tick(out)
         time.sleep(2.0)
-        assert len(children_of(out)) == 6 + 2  # the default population, world and recorder
+        children = children_of(out)
+        assert len(children) == 6 + 2  # the default population, world and recorder
+        # Robots and recorder are SCHED_BATCH, so that they never preempt the world on wake-up.
+        policies = {_kind(pid): os.sched_getscheduler(pid) for pid in children}
+        assert policies == {"robot": os.SCHED_BATCH, "recorder": os.SCHED_BATCH,
+                            "world": os.SCHED_OTHER}
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=30)
     finally:
