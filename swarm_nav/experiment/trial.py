@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 import threading
 import time
@@ -198,8 +199,10 @@ def run_trial_processes(
                 reported.add(killed.name)
         for c in children:  # a crash or a stuck teardown is a problem even after the trial
             if c.name not in reported and c.returncode not in (0, None):
+                why = (" (its middleware teardown hung; its own deadline ended it after its "
+                       "results were written)" if c.returncode == -signal.SIGALRM else "")
                 problems.append(f"{c.name} (pid {c.pid}) exited with code {c.returncode} "
-                                f"while stopping")
+                                f"while stopping{why}")
         running.unlink(missing_ok=True)
         lease.release()
     timing = {"launch_wall": launch_wall, "domain_id": lease.domain_id,

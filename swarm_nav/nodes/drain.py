@@ -104,6 +104,26 @@ class StopSignals:
                 self._guard = None
 
 
+TEARDOWN_DEADLINE_S = 3.0
+
+
+def arm_teardown_deadline(seconds: float = TEARDOWN_DEADLINE_S) -> None:
+    """Let the kernel end this process if the middleware's teardown does not finish in time.
+
+    Call it once everything worth keeping is written, right before destroy_node(). Fast DDS
+    2.14 can deadlock while it destroys a participant: the participant's listener waits for a
+    discovery callback in progress, the callback waits for a lock the destroying thread holds,
+    and the main thread spins with the GIL held. We caught this with gdb at 24 robots, about
+    one robot in 100 as they all stop at once and tell each other they are leaving. No
+    Python-level handler can run then, not even StopSignals' thread, so the process used to
+    wait for the supervisor's SIGKILL, 12 s later. SIGALRM with its default action ends the
+    process from the kernel instead (exit status -14, which trial.json reports as such).
+    Normally a teardown takes 0.05 to 0.3 s.
+    """
+    signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+
+
 class DrainLoop:
     def __init__(self, node: Node, stop: StopSignals) -> None:
         self._node = node

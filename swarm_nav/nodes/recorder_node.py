@@ -73,6 +73,7 @@ from rclpy.subscription import Subscription
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from swarm_nav.nodes.drain import arm_teardown_deadline
 from swarm_nav.record import schema
 from swarm_nav.record.params import DESCRIPTIONS, RecorderParamError, RecorderParams, validate
 from swarm_nav.record.writer import BagWriter, qos_profiles_yaml
@@ -362,6 +363,7 @@ def main(args: list[str] | None = None) -> int:
             for signum in (signal.SIGINT, signal.SIGTERM):
                 signal.signal(signum, signal.SIG_IGN)
             print(node.close(), flush=True)
+            arm_teardown_deadline()  # the bag is closed: a stuck middleware may not keep us
             node.destroy_node()
         rclpy.try_shutdown()
 

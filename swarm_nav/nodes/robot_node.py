@@ -31,7 +31,13 @@ from swarm_nav.core.params import ControllerParams, ProximityParams, RobotPhysic
 from swarm_nav.core.seeding import robot_rng
 from swarm_nav.core.validation import DropCounter
 from swarm_nav.nodes import cdr
-from swarm_nav.nodes.drain import DrainLoop, Interrupted, StopSignals, lockstep_node_options
+from swarm_nav.nodes.drain import (
+    DrainLoop,
+    Interrupted,
+    StopSignals,
+    arm_teardown_deadline,
+    lockstep_node_options,
+)
 from swarm_nav.nodes.ros_params import declare, declare_dataclass
 
 QOS = QoSProfile(
@@ -178,6 +184,7 @@ def main(args: list[str] | None = None) -> int:
         # ends the process at once (StopSignals) and nothing is lost.
         if node is not None:
             node.write_summary()
+            arm_teardown_deadline()
             node.loop.destroy()
             node.destroy_node()
         rclpy.try_shutdown()

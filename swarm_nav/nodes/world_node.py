@@ -35,7 +35,13 @@ from swarm_nav.core.params import WorldParams
 from swarm_nav.core.roster import roster_from_dicts
 from swarm_nav.core.validation import DropCounter
 from swarm_nav.nodes import cdr, convert
-from swarm_nav.nodes.drain import DrainLoop, Interrupted, StopSignals, lockstep_node_options
+from swarm_nav.nodes.drain import (
+    DrainLoop,
+    Interrupted,
+    StopSignals,
+    arm_teardown_deadline,
+    lockstep_node_options,
+)
 from swarm_nav.nodes.ros_params import declare, declare_dataclass
 from swarm_nav.world.world import World, validate_roster
 
@@ -367,6 +373,7 @@ def main(args: list[str] | None = None) -> int:
     finally:
         if node is not None:
             node.write_result(status)
+            arm_teardown_deadline()
             node.loop.destroy()
             node.destroy_node()
         rclpy.try_shutdown()

@@ -95,3 +95,33 @@ def test_a_repeated_signal_ends_a_stuck_process_at_once(tmp_path, ros_env):
     proc.send_signal(signal.SIGTERM)
     out = finish(proc)
     assert proc.returncode == 128 + signal.SIGTERM, out
+
+
+def test_the_teardown_deadline_ends_a_process_stuck_with_the_gil_held(tmp_path, ros_env):
+    # What a Fast DDS teardown deadlock looks like from Python: the main thread blocked in C
+    # with the GIL held (a PyDLL call keeps it) on a lock nobody will release, so no
+    # Python-level handler can ever run.
+    script = tmp_path / "stuck.py"
+    script.write_text(textwrap.dedent("""
+        import ctypes
+        from swarm_nav.nodes.drain import StopSignals, arm_teardown_deadline
+        stop = StopSignals()
+        libc = ctypes.PyDLL(None)
+        mutex = ctypes.create_string_buffer(64)  # a pthread_mutex_t (40 bytes here)
+        libc.pthread_mutex_init(mutex, None)
+        libc.pthread_mutex_lock(mutex)
+        arm_teardown_deadline(1.0)
+        print("stuck", flush=True)
+        libc.pthread_mutex_lock(mutex)  # a default mutex locked twice: blocks for good
+    """))
+    started = time.monotonic()
+    proc = subprocess.Popen([sys.executable, str(script)], env=ros_env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    assert proc.stdout.readline().strip() == "stuck"
+    time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)  # StopSignals' thread needs the GIL: these cannot help
+    out = finish(proc)
+    assert proc.returncode == -signal.SIGALRM, out
+    assert time.monotonic() - started < 20
