@@ -59,7 +59,9 @@ def _become(process: dict, orchestrator_pid: int, libc: ctypes.CDLL) -> int:
         return EXIT_NOT_ADOPTED
     libc.prctl(_PR_SET_NAME, process["name"].encode()[:15])
     if process.get("sched_batch"):
-        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))  # supervisor says why
+        from swarm_nav.experiment.supervisor import set_sched_batch
+
+        set_sched_batch()
     from swarm_nav.nodes import robot_node
 
     return robot_node.main(process["argv"])

@@ -61,7 +61,8 @@ def set_sched_batch() -> None:
     publishing phase went from 1.6-1.8 / 4.0-5.2 ms to 0.8-1.0 / 2.1-2.5 ms per tick, and
     the real-time factor from 29-31x / 10-11x to 33-34x / 13-14x. No privilege is needed.
     """
-    os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+    with contextlib.suppress(OSError):  # a sandbox that forbids it: run unchanged, only slower
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
 
 
 def _die_with_parent_batch() -> None:
