@@ -195,6 +195,10 @@ def spawn_robots(requests: list[dict], env: dict[str, str], launcher_log: Path,
         {"name": r["log_path"].stem, "argv": ["robot_node", *r["argv"]],
          "log": str(r["log_path"]), "sched_batch": sched_batch} for r in requests]})
     argv = [sys.executable, "-m", "swarm_nav.experiment.launcher", "--for", label]
+    # numpy starts OpenBLAS's thread pool at import; the launcher forks right after, and robots
+    # do no linear algebra: one thread, so that nothing but the forking thread exists to fork.
+    env = {**env}
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
     with open(launcher_log, "wb") as log:
         launcher = subprocess.Popen(
             argv, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log,
