@@ -196,7 +196,9 @@ def spawn_robots(requests: list[dict], env: dict[str, str], launcher_log: Path,
          "log": str(r["log_path"]), "sched_batch": sched_batch} for r in requests]})
     argv = [sys.executable, "-m", "swarm_nav.experiment.launcher", "--for", label]
     # numpy starts OpenBLAS's thread pool at import; the launcher forks right after, and robots
-    # do no linear algebra: one thread, so that nothing but the forking thread exists to fork.
+    # do no linear algebra: one thread. (The only other threads at fork time are LTTng-UST's
+    # two listener threads, loaded with rclpy's tracetools: idle without a tracing session; a
+    # forked robot simply cannot be traced with LTTng.)
     env = {**env}
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
     with open(launcher_log, "wb") as log:
