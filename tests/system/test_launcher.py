@@ -80,3 +80,23 @@ def test_exec_launch_still_runs_a_trial(tmp_path) -> None:
     assert data["problems"] == [] and data["ticks"] == 50
     assert all(p["exit_code"] == 0 for p in data["processes"])
     assert not (trial / "logs" / "launcher.log").exists()  # every robot was its own exec
+
+
+def test_a_launcher_that_fails_raises_and_names_its_log(tmp_path, ros_env) -> None:
+    # A launcher that dies before it forks (here: at interpreter start-up, through a
+    # sitecustomize that only the launcher trips over) starts no robot, and the error says where
+    # to look.
+    hooks = tmp_path / "hooks"
+    hooks.mkdir()
+    (hooks / "sitecustomize.py").write_text(
+        "import sys\n"
+        "if 'swarm_nav.experiment.launcher' in ' '.join(sys.orig_argv):\n"
+        "    raise SystemExit('launcher broken on purpose')\n")
+    env = dict(ros_env, PYTHONPATH=str(hooks))
+    request = {"name": "robot:1", "robot_id": 1, "role": "F", "log_path": tmp_path / "r.log",
+               "argv": ["--ros-args", "-p", "robot_id:=1"]}
+    with pytest.raises(supervisor.LaunchError) as failure:
+        supervisor.spawn_robots([request], env, tmp_path / "launcher.log", str(tmp_path))
+    assert failure.value.children == []
+    assert str(tmp_path / "launcher.log") in str(failure.value)
+    assert "broken on purpose" in (tmp_path / "launcher.log").read_text()
