@@ -50,8 +50,8 @@ class StopOnSignal:
     """The first SIGINT/SIGTERM only sets the sweep's stop event: every running trial then stops
     its processes in order and reports itself aborted. Raising KeyboardInterrupt at whatever
     line the main thread was on instead could land inside the thread pool's own locking and
-    surface as a RuntimeError ('release unlocked lock'). A second signal does raise it, for
-    whoever will not wait; the children are stopped either way."""
+    surface as a RuntimeError ('release unlocked lock'). A second signal does raise it: the
+    sweep still collects its running trials' results, then every child left is stopped."""
 
     def __init__(self, event: threading.Event) -> None:
         self.event = event

@@ -32,7 +32,7 @@ _libc = ctypes.CDLL(None, use_errno=True)
 
 
 def precompile_package() -> None:
-    """Byte-compile swarm_nav's own modules once, before a trial starts a dozen interpreters.
+    """Byte-compile swarm_nav's own modules once, before a sweep starts its interpreters.
 
     An editable install (and any source tree run with PYTHONDONTWRITEBYTECODE, as on our CI
     machines) leaves no .pyc behind, so every node process compiled the modules it imports
@@ -43,7 +43,7 @@ def precompile_package() -> None:
 
     package_dir = Path(__file__).resolve().parents[1]
     with contextlib.suppress(OSError):
-        compileall.compile_dir(package_dir, quiet=2, workers=1)
+        compileall.compile_dir(package_dir, quiet=2)
 
 
 def _die_with_parent() -> None:  # runs in the child between fork and exec
@@ -103,13 +103,9 @@ class AdoptedProcess:
 @dataclass
 class Child:
     name: str
-    argv: list[str]
-    log_path: Path
     popen: subprocess.Popen | AdoptedProcess
-    started_wall: float
     robot_id: int | None = None
     role: str | None = None
-    ended_wall: float | None = None
     stopped_by_us: bool = False
     _log: object = field(default=None, repr=False)
 
@@ -159,12 +155,16 @@ def spawn(name: str, argv: list[str], env: dict[str, str], log_path: Path, *,
           sched_batch: bool = False) -> Child:
     log_path.parent.mkdir(parents=True, exist_ok=True)
     log = open(log_path, "wb")  # noqa: SIM115 - closed when the child is reaped
-    popen = subprocess.Popen(
-        argv, env=env, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-        start_new_session=True, close_fds=True,
-        preexec_fn=_die_with_parent_batch if sched_batch else _die_with_parent,
-    )
-    child = Child(name, argv, log_path, popen, time.time(), robot_id, role, _log=log)
+    try:
+        popen = subprocess.Popen(
+            argv, env=env, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+            start_new_session=True, close_fds=True,
+            preexec_fn=_die_with_parent_batch if sched_batch else _die_with_parent,
+        )
+    except BaseException:
+        log.close()
+        raise
+    child = Child(name, popen, robot_id, role, _log=log)
     REGISTRY.add(child)
     return child
 
@@ -205,14 +205,13 @@ def spawn_robots(requests: list[dict], env: dict[str, str], launcher_log: Path,
         launcher = subprocess.Popen(
             argv, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log,
             start_new_session=True, preexec_fn=_die_with_parent, close_fds=True)
-        launcher_child = Child("launcher", argv, launcher_log, launcher, time.time())
+        launcher_child = Child("launcher", launcher)
         REGISTRY.add(launcher_child)  # a Ctrl-C now stops it too
         try:
             out, _ = launcher.communicate(message.encode(), timeout=120)
         except subprocess.TimeoutExpired:
             launcher.kill()
-            launcher.wait()
-            out = b""
+            out, _ = launcher.communicate()  # the pids printed so far: those robots exist
         finally:
             REGISTRY.remove(launcher_child)
     pids = {}
@@ -225,8 +224,7 @@ def spawn_robots(requests: list[dict], env: dict[str, str], launcher_log: Path,
         pid = pids.get(r["log_path"].stem)
         if pid is None:
             continue
-        child = Child(r["name"], argv + r["argv"], r["log_path"], AdoptedProcess(pid),
-                      time.time(), r.get("robot_id"), r.get("role"))
+        child = Child(r["name"], AdoptedProcess(pid), r.get("robot_id"), r.get("role"))
         REGISTRY.add(child)
         children.append(child)
     if launcher.returncode != 0 or len(children) != len(requests):
@@ -237,10 +235,9 @@ def spawn_robots(requests: list[dict], env: dict[str, str], launcher_log: Path,
 
 
 def reap(child: Child) -> None:
+    """Forget a child that has exited: close its log, drop it from the registry."""
     if child.alive():
         return
-    if child.ended_wall is None:
-        child.ended_wall = time.time()
     if child._log is not None:
         child._log.close()
         child._log = None
@@ -248,8 +245,10 @@ def reap(child: Child) -> None:
 
 
 def stop(children: Iterable[Child], timeout_s: float) -> list[Child]:
-    """SIGINT, then SIGTERM, then SIGKILL; returns the children that had to be killed."""
-    children = [c for c in children if c.alive()]
+    """SIGINT, then SIGTERM, then SIGKILL; returns the children that had to be killed.
+    Every child given is reaped, also one that had already exited by itself."""
+    given = list(children)
+    children = [c for c in given if c.alive()]
     for c in children:
         c.stopped_by_us = True
         c.signal(signal.SIGINT)
@@ -269,13 +268,26 @@ def stop(children: Iterable[Child], timeout_s: float) -> list[Child]:
     for c in children:
         with contextlib.suppress(subprocess.TimeoutExpired):
             c.popen.wait(timeout=5.0)
+    for c in given:
         reap(c)
     return killed
 
 
+# World first, then robots (and a launcher still starting them), the recorder last: the bag
+# gets everything the others said.
+_STOP_RANK = {"world": 0, "robot": 1, "launcher": 1, "recorder": 2}
+
+
+def stop_in_order(children: Iterable[Child], timeout_s: float) -> list[Child]:
+    """stop() by rank (_STOP_RANK); returns the children that had to be killed."""
+    children = list(children)
+    killed: list[Child] = []
+    for rank in sorted(set(_STOP_RANK.values())):
+        killed += stop([c for c in children
+                        if _STOP_RANK.get(c.name.split(":")[0], 1) == rank], timeout_s)
+    return killed
+
+
 def stop_everything(timeout_s: float = 10.0) -> None:
-    """Used on Ctrl-C / SIGTERM: worlds first, then robots, recorders last."""
-    live = REGISTRY.live()
-    order = {"world": 0, "robot": 1, "recorder": 2}
-    for rank in sorted(set(order.values())):
-        stop([c for c in live if order.get(c.name.split(":")[0], 1) == rank], timeout_s)
+    """Used on Ctrl-C / SIGTERM: every live child of this process, in order."""
+    stop_in_order(REGISTRY.live(), timeout_s)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import hashlib
 import json
 import threading
@@ -15,6 +16,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from swarm_nav.analysis.stats import format_table, summarize
+from swarm_nav.experiment import supervisor
 from swarm_nav.experiment.config import Experiment
 from swarm_nav.experiment.placement import place
 from swarm_nav.experiment.trial import RuntimeOptions, TrialSpec, run_trial_processes
@@ -54,12 +56,8 @@ def trial_specs(experiment: Experiment) -> list[TrialSpec]:
 
 
 def runtime_options(experiment: Experiment, record: bool | None = None) -> RuntimeOptions:
-    r = experiment.config.runtime
-    return RuntimeOptions(
-        mode=r.mode, record=r.record if record is None else record,
-        unresponsive_timeout_s=r.unresponsive_timeout_s, startup_timeout_s=r.startup_timeout_s,
-        trial_wall_timeout_s=r.trial_wall_timeout_s, shutdown_timeout_s=r.shutdown_timeout_s,
-        robot_launch=r.robot_launch, sched_batch=r.sched_batch)
+    options = RuntimeOptions(**experiment.config.runtime.model_dump())
+    return options if record is None else dataclasses.replace(options, record=record)
 
 
 def csv_row(result: dict) -> dict:
@@ -101,6 +99,7 @@ def run_sweep(
 ) -> list[dict]:
     specs = trial_specs(experiment)
     options = runtime_options(experiment, record)
+    supervisor.precompile_package()  # before the first trial starts its interpreters
     stop_event = stop_event or threading.Event()
     results: list[dict] = []
     bar = tqdm(total=len(specs), unit="trial", disable=not progress, dynamic_ncols=True)

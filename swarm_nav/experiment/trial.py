@@ -21,7 +21,6 @@ from swarm_nav.core.types import RobotSpec, robot_namespace
 from swarm_nav.experiment import supervisor
 from swarm_nav.experiment.domains import acquire_domain, isolated_ros_env
 
-WORLD_SECTIONS = ("arena", "robot", "medium", "proximity", "timing")
 # Present only while the trial's processes run: where tools (swarm-nav topics --trial DIR) find
 # the trial's ROS domain.
 RUNNING_FILE = "running.json"
@@ -43,6 +42,8 @@ class TrialSpec:
 
 @dataclass(frozen=True)
 class RuntimeOptions:
+    """The config's `runtime` section (config.RuntimeConfig), field for field."""
+
     mode: str = "lockstep"
     record: bool = True
     unresponsive_timeout_s: float = 5.0
@@ -53,18 +54,17 @@ class RuntimeOptions:
     sched_batch: bool = True  # robots and recorder SCHED_BATCH (supervisor.set_sched_batch)
 
 
-def _floats(value: Any) -> Any:
-    """Params-file values: ROS parameters are typed, so keep floats floats (2.0, not 2)."""
-    if isinstance(value, dict):
-        return {k: _floats(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_floats(v) for v in value]
-    return value
+class _ParamsDumper(yaml.SafeDumper):
+    """The world's and the robots' sections share dicts (robot, proximity): rcl's params-file
+    parser refuses YAML anchors and aliases, so every value is written out in full."""
+
+    def ignore_aliases(self, data: Any) -> bool:
+        return True
 
 
 def write_params_file(spec: TrialSpec, trial_dir: Path, options: RuntimeOptions) -> Path:
-    world = as_dict(spec.world)
-    common = {"seed": spec.seed, **{k: world[k] for k in WORLD_SECTIONS}}
+    world = as_dict(spec.world)  # arena, robot, medium, proximity, timing
+    common = {"seed": spec.seed, **world}
     params = {
         "/world": {"ros__parameters": {
             **common,
@@ -92,15 +92,18 @@ def write_params_file(spec: TrialSpec, trial_dir: Path, options: RuntimeOptions)
         }},
     }
     path = trial_dir / "params.yaml"
-    path.write_text(yaml.safe_dump(_floats(params), sort_keys=False))
+    path.write_text(yaml.dump(params, Dumper=_ParamsDumper, sort_keys=False))
     (trial_dir / "roster.yaml").write_text(
         yaml.safe_dump({"robots": roster_to_dicts(spec.roster)}, sort_keys=False))
     return path
 
 
+def _ros_args(params: Path, *extra: str) -> list[str]:
+    return ["--ros-args", "--params-file", str(params), *extra]
+
+
 def _node_argv(module: str, params: Path, *extra: str) -> list[str]:
-    return [sys.executable, "-m", f"swarm_nav.nodes.{module}", "--ros-args",
-            "--params-file", str(params), *extra]
+    return [sys.executable, "-m", f"swarm_nav.nodes.{module}", *_ros_args(params, *extra)]
 
 
 def _read_json(path: Path) -> dict | None:
@@ -120,7 +123,6 @@ def run_trial_processes(
 ) -> dict[str, Any]:
     """Run one trial; returns the content of its trial.json (also written to trial_dir)."""
     trial_dir.mkdir(parents=True, exist_ok=True)
-    supervisor.precompile_package()
     params = write_params_file(spec, trial_dir, options)
     logs = trial_dir / "logs"
     robots_dir = trial_dir / "robots"
@@ -150,14 +152,12 @@ def run_trial_processes(
         requests = [{
             "name": f"robot:{r.robot_id}", "robot_id": r.robot_id, "role": r.role.name,
             "log_path": logs / f"robot_{r.robot_id:02d}.log",
-            "argv": _node_argv(
-                "robot_node", params, "-r", f"__ns:={robot_namespace(r.robot_id)}",
+            "argv": _ros_args(
+                params, "-r", f"__ns:={robot_namespace(r.robot_id)}",
                 "-p", f"robot_id:={r.robot_id}", "-p", f"role:={r.role.name}",
                 "-p", f"summary_file:={robots_dir / f'robot_{r.robot_id:02d}.json'}")}
             for r in spec.roster]
         if options.robot_launch == "fork":
-            for r in requests:
-                r["argv"] = r["argv"][r["argv"].index("--ros-args"):]
             try:
                 children += supervisor.spawn_robots(requests, env, logs / "launcher.log",
                                                     str(trial_dir), options.sched_batch)
@@ -167,7 +167,8 @@ def run_trial_processes(
         else:
             for r in requests:
                 children.append(supervisor.spawn(
-                    r["name"], r["argv"], env, r["log_path"], robot_id=r["robot_id"],
+                    r["name"], [sys.executable, "-m", "swarm_nav.nodes.robot_node", *r["argv"]],
+                    env, r["log_path"], robot_id=r["robot_id"],
                     role=r["role"], sched_batch=options.sched_batch))
         deadline = time.monotonic() + options.trial_wall_timeout_s
         while world.alive():
@@ -191,12 +192,9 @@ def run_trial_processes(
         status = "aborted"
     finally:
         shutdown_started = time.monotonic()
-        # World first, then robots, the recorder last so the bag gets everything.
-        robots = [c for c in children if c.name.startswith("robot:")]
-        for group in ([world] if world else [], robots, [recorder] if recorder else []):
-            for killed in supervisor.stop(group, options.shutdown_timeout_s):
-                problems.append(f"{killed.name} (pid {killed.pid}) had to be killed")
-                reported.add(killed.name)
+        for killed in supervisor.stop_in_order(children, options.shutdown_timeout_s):
+            problems.append(f"{killed.name} (pid {killed.pid}) had to be killed")
+            reported.add(killed.name)
         for c in children:  # a crash or a stuck teardown is a problem even after the trial
             if c.name not in reported and c.returncode not in (0, None):
                 why = (" (its middleware teardown hung; its own deadline ended it after its "
