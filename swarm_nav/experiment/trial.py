@@ -15,6 +15,7 @@ from typing import Any
 
 import yaml
 
+from swarm_nav.core.files import write_json_atomic
 from swarm_nav.core.params import ControllerParams, WorldParams, as_dict
 from swarm_nav.core.roster import roster_to_dicts
 from swarm_nav.core.types import RobotSpec, robot_namespace
@@ -132,8 +133,8 @@ def run_trial_processes(
     env = isolated_ros_env(lease.domain_id)
     env["ROS_LOG_DIR"] = str(logs / "ros")  # never ~/.ros: everything stays in the run dir
     running = trial_dir / RUNNING_FILE
-    _write_json(running, {"trial_id": spec.trial_id, "ros_domain_id": lease.domain_id,
-                          "pid": os.getpid(), "started_unix_s": time.time()})
+    write_json_atomic(running, {"trial_id": spec.trial_id, "ros_domain_id": lease.domain_id,
+                                "pid": os.getpid(), "started_unix_s": time.time()})
     children: list[supervisor.Child] = []
     problems: list[str] = []
     launch_wall = time.time()
@@ -208,12 +209,6 @@ def run_trial_processes(
     return _write_result(spec, trial_dir, options, children, problems, status, timing)
 
 
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2))
-    os.replace(tmp, path)
-
-
 def _d_path_length_m(bag: Path, ticks: int | None) -> float | None:
     """D's path length from the recorded /world/state, None unless the bag holds every tick
     0..ticks: no number rather than a wrong one (no bag, a killed recorder, lost messages)."""
@@ -283,5 +278,5 @@ def _write_result(spec, trial_dir, options, children, problems, status, timing) 
         },
         "problems": problems,
     }
-    _write_json(trial_dir / "trial.json", result)
+    write_json_atomic(trial_dir / "trial.json", result)
     return result

@@ -12,7 +12,6 @@ counted (logged, published in the summary file).
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path
@@ -27,6 +26,7 @@ from swarm_nav_msgs.msg import NavMessage, SensorFrame
 
 from swarm_nav.controllers import make_controller
 from swarm_nav.core import types as t
+from swarm_nav.core.files import write_json_atomic
 from swarm_nav.core.params import ControllerParams, ProximityParams, RobotPhysicsParams
 from swarm_nav.core.seeding import robot_rng
 from swarm_nav.core.validation import DropCounter
@@ -162,9 +162,7 @@ class RobotNode(Node):
             print(f"[robot_{self.robot_id:02d}] {line}", file=sys.stderr)
         if self.summary_file:
             path = Path(self.summary_file)
-            tmp = path.with_suffix(".tmp")
-            tmp.write_text(json.dumps(summary, indent=2, default=str))
-            tmp.replace(path)
+            write_json_atomic(path, summary, default=str)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -12,7 +12,6 @@ robot sent last (demos, hardware-in-the-loop); there is no determinism in that m
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
@@ -31,6 +30,7 @@ from swarm_nav_msgs.msg import NavMessage, SensorFrame, TrialEvent, WorldState
 from visualization_msgs.msg import Marker, MarkerArray
 
 from swarm_nav.core import types as t
+from swarm_nav.core.files import write_json_atomic
 from swarm_nav.core.params import WorldParams
 from swarm_nav.core.roster import roster_from_dicts
 from swarm_nav.core.validation import DropCounter
@@ -351,9 +351,7 @@ class WorldNode(Node):
         if not self.result_file:
             return
         path = Path(self.result_file)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(self.summary(status), indent=2))
-        tmp.replace(path)  # atomic: a reader never sees half a file
+        write_json_atomic(path, self.summary(status))
 
 
 def main(args: list[str] | None = None) -> int:

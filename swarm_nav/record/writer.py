@@ -27,6 +27,8 @@ from typing import Any
 import yaml
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, IndexType, Writer
 
+from swarm_nav.core.files import write_text_atomic
+
 from . import schema as schema_mod
 
 STORAGE_FILE = "bag_0.mcap"
@@ -113,9 +115,7 @@ def dump_yaml(data: Any) -> str:
 def write_metadata_file(bag_dir: Path, metadata: Mapping[str, Any]) -> Path:
     """metadata.yaml, written to a temporary name and renamed, so it is whole or absent."""
     path = Path(bag_dir) / METADATA_FILE
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(dump_yaml({"rosbag2_bagfile_information": dict(metadata)}), encoding="utf-8")
-    os.replace(tmp, path)
+    write_text_atomic(path, dump_yaml({"rosbag2_bagfile_information": dict(metadata)}))
     return path
 
 
