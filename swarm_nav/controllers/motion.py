@@ -185,9 +185,6 @@ class ObstacleAvoidance:
         # Only a side ray: keep going and veer away, harder the nearer the obstacle.
         return self._cruise, self._sign * self._turn_speed * side_activation
 
-    def reset(self) -> None:
-        self._sign = 0.0
-
 
 class RandomWalk:
     """Straight runs of exponentially distributed duration, each followed by an on-the-spot turn

@@ -110,7 +110,6 @@ class _MobileController:
             rng,
         )
         self.mode = RandomWalk.RUN
-        self.last_command = VelocityCommand(0.0, 0.0)
 
     def _payload(self, tick: int, emitting: bool) -> NavPayload:
         # The fields always carry the current estimate (useful in the bag); `emitting` alone
@@ -147,8 +146,7 @@ class _MobileController:
             v, w = avoid
             mode = "avoid"
         self.mode = mode
-        self.last_command = limit_velocity(v, w, self.limits)
-        return self.last_command
+        return limit_velocity(v, w, self.limits)
 
     def _base_state(self) -> dict[str, Any]:
         return {

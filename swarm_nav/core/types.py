@@ -50,12 +50,6 @@ class NavPayload:
     freshness: int = 0  # T's broadcast counter, copied by relays
     distance_m: float = math.inf  # effective distance to T along the relay chain
 
-    def with_tick(self, tick: int) -> NavPayload:
-        return NavPayload(
-            self.sender_id, self.role, tick, self.emitting, self.cardinality,
-            self.freshness, self.distance_m,
-        )
-
 
 @dataclass(frozen=True, slots=True)
 class Reception:

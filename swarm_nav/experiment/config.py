@@ -23,7 +23,6 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 from swarm_nav.core import params as core_params
 from swarm_nav.experiment.placement import PlacementError, PlacementSpec, count_arrangements, place
 
-ALGORITHMS = ("random_walk", "can", "cardinality")
 # Fast DDS LOCALHOST discovery probes about 32 participants per host and domain
 # (facts/ros2_from_wheels.md): the robots, the world and the recorder must fit.
 MAX_POPULATION = 28

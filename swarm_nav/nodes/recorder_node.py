@@ -75,7 +75,13 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 
 from swarm_nav.nodes.drain import arm_teardown_deadline
 from swarm_nav.record import schema
-from swarm_nav.record.params import DESCRIPTIONS, RecorderParamError, RecorderParams, validate
+from swarm_nav.record.params import (
+    DESCRIPTIONS,
+    FIELD_NAMES,
+    RecorderParamError,
+    RecorderParams,
+    validate,
+)
 from swarm_nav.record.writer import BagWriter, qos_profiles_yaml
 
 EXIT_BAD_CONFIG = 2
@@ -103,7 +109,6 @@ class _Recorded:
     reliable: bool
     transient_local: bool
     publisher_count: int
-    message_count: int = 0
 
 
 def _ignore(*_: Any) -> None:
@@ -145,8 +150,9 @@ class RecorderNode(Node):
     def _declare_params(self) -> RecorderParams:
         d = RecorderParams()
         values: dict[str, Any] = {}
-        for name in ("output_dir", "discovery_period_s", "flush_period_s", "drain_period_s",
-                     "qos_depth", "compression"):
+        for name in FIELD_NAMES:
+            if name == "topics_exclude":
+                continue  # below: a string array needs its type declared
             values[name] = self.declare_parameter(
                 name, getattr(d, name), ParameterDescriptor(description=DESCRIPTIONS[name])
             ).value
@@ -273,7 +279,7 @@ class RecorderNode(Node):
         sub = recorded.subscription
         batch = self._batch
         topic = recorded.topic
-        n = 0
+        data = None
         with sub.handle:
             take = sub.handle.take_message
             msg_type = sub.msg_type
@@ -284,10 +290,8 @@ class RecorderNode(Node):
                 data, info = taken
                 received = info["received_timestamp"] or time.time_ns()
                 batch.append((received, topic, data, info["source_timestamp"]))
-                n += 1
-        recorded.message_count += n
-        if n and topic == CLOCK_TOPIC:
-            self._last_clock_data = data
+        if data is not None and topic == CLOCK_TOPIC:
+            self._last_clock_data = data  # the newest /clock of this drain
 
     def _write_batch(self) -> None:
         batch = self._batch

@@ -152,7 +152,7 @@ def read_bag(path: str | os.PathLike[str], *, allow_incomplete: bool = False,
                     yield BagMessage(channel.topic, schema.name if schema else "",
                                      message.log_time, message.data)
         elif allow_incomplete:
-            for rec in _stream_tolerant(file):
+            for rec in _Tolerant(file):
                 if rec.kind == "message" and (not topics or rec.topic in topics):
                     yield BagMessage(rec.topic, rec.type, rec.message.log_time, rec.message.data)
         else:
@@ -183,7 +183,7 @@ def bag_info(path: str | os.PathLike[str]) -> BagInfo:
                 end = stats.message_end_time if end is None else max(end, stats.message_end_time)
             continue
         complete = False
-        for rec in _stream_tolerant(file):
+        for rec in _Tolerant(file):
             if rec.kind == "channel":
                 topics.setdefault(rec.topic, _topic_info(rec.channel, rec.schema))
             elif rec.kind == "message":
@@ -229,7 +229,6 @@ class _Tolerant:
         self.file = file
         self.stop_reason = ""
         self.good_offset = 0
-        self.saw_footer = False
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
 
@@ -268,14 +267,8 @@ class _Tolerant:
                                   channel, schema)
                 elif isinstance(rec, Metadata):
                     yield _Record("metadata", rec)
-                elif isinstance(rec, Footer):
-                    self.saw_footer = True
-                elif not isinstance(rec, Header):
+                elif not isinstance(rec, (Header, Footer)):
                     yield _Record("other", rec)
-
-
-def _stream_tolerant(file: Path) -> Iterator[_Record]:
-    yield from _Tolerant(file)
 
 
 # -- recovery -------------------------------------------------------------------------------------

@@ -203,16 +203,6 @@ class BagWriter:
         record = self._topics[topic]
         self._write(record, data, log_time_ns, publish_time_ns)
 
-    def write_many(self, topic: str,
-                   messages: Iterable[tuple[bytes, int, int | None]]) -> int:
-        """Append (data, log_time_ns, publish_time_ns) tuples of one topic; returns the count."""
-        record = self._topics[topic]
-        n = 0
-        for data, log_time_ns, publish_time_ns in messages:
-            self._write(record, data, log_time_ns, publish_time_ns)
-            n += 1
-        return n
-
     def _write(self, record: TopicRecord, data: bytes, log_time_ns: int,
                publish_time_ns: int | None) -> None:
         if self._closed:

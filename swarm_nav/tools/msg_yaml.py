@@ -115,11 +115,6 @@ def dump_yaml(data: Any, flow_style: bool = False) -> str:
                      width=_WIDTH, default_flow_style=flow_style)
 
 
-def message_to_yaml(msg: Any, truncate_length: int | None = DEFAULT_TRUNCATE_LENGTH,
-                    no_arr: bool = False, no_str: bool = False, flow_style: bool = False) -> str:
-    return dump_yaml(to_plain(msg, truncate_length, no_arr, no_str), flow_style)
-
-
 def select_field(msg: Any, path: str) -> Any:
     """`a.b.c` of a message; a number selects an element of a sequence (`robots.0.pose`)."""
     parts = [p for p in path.split(".") if p]

@@ -16,7 +16,6 @@ import numpy as np
 class Geometry:
     positions: np.ndarray  # (N,) complex, x + iy in metres
     headings: np.ndarray  # (N,) complex unit vectors e^{i theta}
-    theta: np.ndarray  # (N,) heading in rad, as given (not wrapped)
     offsets: np.ndarray  # (N, N) complex: offsets[i, j] = position j - position i
     dist2: np.ndarray  # (N, N) squared centre distances, m^2; +inf on the diagonal
 
@@ -25,13 +24,12 @@ class Geometry:
         """Geometry of poses (N, 3): x, y, heading per row."""
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
         positions = poses[:, 0] + 1j * poses[:, 1]
-        theta = poses[:, 2].copy()
         offsets = positions[None, :] - positions[:, None]
         dist2 = offsets.real * offsets.real + offsets.imag * offsets.imag
         # No body is its own neighbour: with +inf on the diagonal every "within range" test
         # (dist2 < range^2) leaves it out without clearing it again.
         np.fill_diagonal(dist2, np.inf)
-        return cls(positions, np.exp(1j * theta), theta, offsets, dist2)
+        return cls(positions, np.exp(1j * poses[:, 2]), offsets, dist2)
 
     @property
     def count(self) -> int:

@@ -62,10 +62,6 @@ class IrMedium:
             or params.packet_loss > 0.0
         )
 
-    @property
-    def params(self) -> MediumParams:
-        return self._params
-
     def deliver(
         self,
         geometry: Geometry,

@@ -32,10 +32,6 @@ class ProximitySensors:
     def range_m(self) -> float:
         return self._range
 
-    @property
-    def sensor_count(self) -> int:
-        return int(self._angles.size)
-
     def read(self, geometry: Geometry, rng: np.random.Generator | None = None) -> np.ndarray:
         """(N, K) readings in metres, K = len(angles_deg), rows in the geometry's order.
 

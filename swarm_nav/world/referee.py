@@ -39,10 +39,6 @@ class Referee:
         """The event that ended the trial, if any."""
         return self._ended
 
-    @property
-    def touch_distance_m(self) -> float:
-        return self._touch_distance
-
     def judge(self, tick: int, sim_time_s: float, poses: np.ndarray) -> tuple[TrialEvent, ...]:
         """New events at `tick`, given every robot's pose (N, 3) at that tick."""
         if self._ended is not None:
