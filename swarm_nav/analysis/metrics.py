@@ -41,6 +41,16 @@ def stamp_s(stamp: Any) -> float:
     return (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) / 1e9
 
 
+def trial_dir_of(bag: str | os.PathLike[str]) -> Path | None:
+    """The trial directory holding this bag (`<trial>/bag/` or `<trial>/bag/x.mcap`), if any."""
+    path = Path(bag).resolve()
+    bag_dir = path if path.is_dir() else path.parent
+    for candidate in (bag_dir.parent, bag_dir):
+        if (candidate / "trial.json").is_file() or (candidate / "params.yaml").is_file():
+            return candidate
+    return None
+
+
 # -- decoding -----------------------------------------------------------------------------------
 
 def mcap_files(bag: str | os.PathLike[str]) -> list[Path]:
@@ -163,8 +173,13 @@ class Trajectory:
 
 def load_trajectory(bag: str | os.PathLike[str], allow_incomplete: bool = False) -> Trajectory:
     """Every /world/state of the bag as arrays (a tick recorded twice counts once)."""
+    return _trajectory_of(s for _, s in iter_decoded(bag, [STATE_TOPIC], allow_incomplete))
+
+
+def _trajectory_of(states: Iterable[Any]) -> Trajectory:
+    """load_trajectory() of decoded WorldStates, in log-time order."""
     by_tick: dict[int, Any] = {}
-    for _, state in iter_decoded(bag, [STATE_TOPIC], allow_incomplete):
+    for state in states:
         by_tick.setdefault(int(state.tick), state)
     ticks = sorted(by_tick)
     roles: dict[int, Role] = {}
@@ -194,9 +209,14 @@ def load_trajectory(bag: str | os.PathLike[str], allow_incomplete: bool = False)
 
 def load_events(bag: str | os.PathLike[str], allow_incomplete: bool = False) -> list[EventRecord]:
     """The TrialEvents of the bag, in order (a late-joiner duplicate counts once)."""
+    return _events_of(e for _, e in iter_decoded(bag, [EVENTS_TOPIC], allow_incomplete))
+
+
+def _events_of(decoded: Iterable[Any]) -> list[EventRecord]:
+    """load_events() of decoded TrialEvents, in log-time order."""
     seen: set[tuple[int, int, int]] = set()
     events = []
-    for _, ev in iter_decoded(bag, [EVENTS_TOPIC], allow_incomplete):
+    for ev in decoded:
         key = (int(ev.kind), int(ev.tick), int(ev.robot_id))
         if key in seen:
             continue
@@ -268,8 +288,12 @@ class BagMetrics:
 def metrics_from_bag(bag: str | os.PathLike[str], allow_incomplete: bool = False) -> BagMetrics:
     """The metrics of the trial in `bag`. Check `states_complete` before trusting the path
     length: a recorder that missed /world/state messages leaves segments out of it."""
-    trajectory = load_trajectory(bag, allow_incomplete)
-    events = load_events(bag, allow_incomplete)
+    # One pass over the bag for both topics; each keeps its own log-time order.
+    states, raw_events = [], []
+    for message, decoded in iter_decoded(bag, [STATE_TOPIC, EVENTS_TOPIC], allow_incomplete):
+        (states if message.topic == STATE_TOPIC else raw_events).append(decoded)
+    trajectory = _trajectory_of(states)
+    events = _events_of(raw_events)
     last = len(trajectory) - 1
     return BagMetrics(
         outcome=outcome(events),

@@ -25,7 +25,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
 
-from swarm_nav.analysis.metrics import Trajectory, load_trajectory
+from swarm_nav.analysis.metrics import Trajectory, load_trajectory, trial_dir_of
 from swarm_nav.core.types import Role
 
 ROLE_COLORS = {Role.T: "#d62020", Role.D: "#1f5fd6", Role.F: "#8a8a8a"}
@@ -40,16 +40,6 @@ class TrialContext:
     robot_radius_m: float = DEFAULT_RADIUS_M
     ir_range_m: float | None = None
     title: str = ""
-
-
-def trial_dir_of(bag: str | os.PathLike[str]) -> Path | None:
-    """The trial directory holding this bag (`<trial>/bag/` or `<trial>/bag/x.mcap`), if any."""
-    path = Path(bag).resolve()
-    bag_dir = path if path.is_dir() else path.parent
-    for candidate in (bag_dir.parent, bag_dir):
-        if (candidate / "trial.json").is_file() or (candidate / "params.yaml").is_file():
-            return candidate
-    return None
 
 
 def trial_context(bag: str | os.PathLike[str]) -> TrialContext:

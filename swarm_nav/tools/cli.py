@@ -233,8 +233,10 @@ def _plot(args: argparse.Namespace) -> int:
 def _metrics(args: argparse.Namespace) -> int:
     import math
 
-    from swarm_nav.analysis.metrics import metrics_from_bag
-    from swarm_nav.analysis.render import trial_dir_of
+    from swarm_nav.analysis.metrics import (
+        metrics_from_bag,
+        trial_dir_of,  # not render: no matplotlib here
+    )
 
     from_bag = metrics_from_bag(args.bag, allow_incomplete=_torn(args.bag))
     computed = from_bag.as_dict()
