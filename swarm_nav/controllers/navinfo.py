@@ -9,6 +9,7 @@ from __future__ import annotations
 import enum
 import math
 from collections.abc import Iterable, Sequence
+from operator import itemgetter
 
 from swarm_nav.core.types import (
     CARDINALITY_MAX,
@@ -65,10 +66,9 @@ def cardinality_from_heard(fresh: Sequence[Reception]) -> int:
 def lowest_cardinality(fresh: Sequence[Reception]) -> Reception | None:
     """The message with the lowest known cardinality; ties go to the nearest sender (the most
     reliable link), then the lowest id, so the choice is deterministic."""
-    known = [r for r in fresh if heard_cardinality(r) <= CARDINALITY_MAX]
-    if not known:
-        return None
-    return min(known, key=lambda r: (heard_cardinality(r), r.range_m, r.payload.sender_id))
+    keyed = [((c, r.range_m, r.payload.sender_id), r)
+             for r in fresh if (c := heard_cardinality(r)) <= CARDINALITY_MAX]
+    return min(keyed, key=itemgetter(0))[1] if keyed else None
 
 
 def rank_senders(fresh: Sequence[Reception], algorithm: str) -> list[Reception]:
@@ -127,7 +127,9 @@ class RelayEstimate:
     def emitting(self) -> bool:
         return self.status in _ON_AIR
 
-    def update(self, heard: Sequence[Reception], dt_s: float) -> None:
+    def update(self, heard: Sequence[Reception], dt_s: float) -> list[Reception]:
+        """Apply one tick's on-air receptions. Returns those comparably fresh to the freshness
+        the estimate has after the update (what the controllers act on): computed once here."""
         freshest = max(r.payload.freshness for r in heard) if heard else None
         if freshest is not None and (
             self.status == RelayStatus.UNINFORMED or freshest > self.freshness
@@ -138,7 +140,7 @@ class RelayEstimate:
             self.cardinality = cardinality_from_heard(fresh)
             self.age_s = 0.0
             self.status = RelayStatus.FRESH
-            return
+            return fresh
         if self.status in _ON_AIR:
             self.age_s += dt_s
             self.status = RelayStatus.HOLDING
@@ -150,3 +152,5 @@ class RelayEstimate:
                 self.status = RelayStatus.EXPIRED
                 self.distance_m = math.inf
                 self.cardinality = CARDINALITY_UNKNOWN
+            return fresh
+        return comparably_fresh(heard, self.freshness, self._window)

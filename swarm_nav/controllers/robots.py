@@ -36,7 +36,7 @@ from .motion import (
     steer_toward,
     wrap_angle,
 )
-from .navinfo import RelayEstimate, comparably_fresh, on_air, rank_senders
+from .navinfo import RelayEstimate, on_air, rank_senders
 from .tether import CorrectiveMove
 
 
@@ -110,6 +110,10 @@ class _MobileController:
             rng,
         )
         self.mode = RandomWalk.RUN
+        self._init_role()
+
+    def _init_role(self) -> None:
+        """The role's own state, set up after the shared part (F: the tether, D: its memory)."""
 
     def _payload(self, tick: int, emitting: bool) -> NavPayload:
         # The fields always carry the current estimate (useful in the bag); `emitting` alone
@@ -167,28 +171,19 @@ class ForagerController(_MobileController):
 
     role = Role.F
 
-    def __init__(
-        self,
-        robot_id: int,
-        params: ControllerParams,
-        rng: np.random.Generator,
-        limits: RobotPhysicsParams,
-        proximity_angles_deg: Sequence[float],
-    ) -> None:
-        super().__init__(robot_id, params, rng, limits, proximity_angles_deg)
+    def _init_role(self) -> None:
         self.tether: CorrectiveMove | None = None
-        if params.algorithm == "cardinality":
-            self.tether = CorrectiveMove(params.corrective_max_s, params.corrective_arrive_m)
+        if self.params.algorithm == "cardinality":
+            self.tether = CorrectiveMove(
+                self.params.corrective_max_s, self.params.corrective_arrive_m)
 
     def step(self, frame: SensorFrame, dt_s: float) -> ControlOutput:
         _check_step(self.robot_id, frame, dt_s)
         heard = on_air(frame.receptions)
-        self.relay.update(heard, dt_s)
+        fresh = self.relay.update(heard, dt_s)
         goal = None
         if self.tether is not None:
-            self.tether.observe(
-                comparably_fresh(heard, self.relay.freshness, self.params.freshness_window)
-            )
+            self.tether.observe(fresh)
             goal = self.tether.target()
         command = self._drive(frame, dt_s, goal, "correct")
         if self.tether is not None:
@@ -232,22 +227,14 @@ class SeekerController(_MobileController):
     """D: navigates to T.
 
     random_walk: steers by no message (it only recognises T on contact, see _touch_mask). can:
-    heads for the comparably fresh sender with the least
-    effective distance. cardinality: least cardinality, then least effective distance. Both
-    random-walk when nothing usable has been heard for nav_memory_s.
+    heads for the comparably fresh sender with the least effective distance. cardinality: least
+    cardinality, then least effective distance. Both random-walk when nothing usable has been
+    heard for nav_memory_s.
     """
 
     role = Role.D
 
-    def __init__(
-        self,
-        robot_id: int,
-        params: ControllerParams,
-        rng: np.random.Generator,
-        limits: RobotPhysicsParams,
-        proximity_angles_deg: Sequence[float],
-    ) -> None:
-        super().__init__(robot_id, params, rng, limits, proximity_angles_deg)
+    def _init_role(self) -> None:
         self.memory = _NavMemory()
         self.chosen: Reception | None = None  # this tick's choice, None when nothing usable
         self.target_id: int | None = None  # the sender being steered to (heard or recalled)
@@ -277,8 +264,7 @@ class SeekerController(_MobileController):
         self.chosen = None
         heard = on_air(frame.receptions)
         if self.params.algorithm != "random_walk":
-            self.relay.update(heard, dt_s)
-            fresh = comparably_fresh(heard, self.relay.freshness, self.params.freshness_window)
+            fresh = self.relay.update(heard, dt_s)
             ranked = rank_senders(fresh, self.params.algorithm)
             if ranked:
                 self.chosen = ranked[0]
