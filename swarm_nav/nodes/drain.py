@@ -8,8 +8,8 @@ calling the subscription's own callback. It uses the same wait-set API that rclp
 `rclpy.wait_for_message` uses; this is the only module that touches it, so a change in rclpy
 is mended here.
 
-Only subscriptions are served: a lockstep node has no timers, and its parameter services are
-not answered while it runs (parameters are set at start-up from params files and --ros-args).
+Only subscriptions are served: a lockstep node has no timers and creates no parameter services
+(lockstep_node_options; parameters are set at start-up from params files and --ros-args).
 
 Stopping. A lockstep node's main() uses StopSignals instead of rclpy's signal handlers, so that
 the node is torn down by its main thread alone (the class says why).

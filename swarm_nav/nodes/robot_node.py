@@ -133,7 +133,7 @@ class RobotNode(Node):
                     f"fewer than {self.expect_subscribers} subscribers after "
                     f"{self.startup_timeout_s:g} s: answering anyway")
                 return
-            self.loop.spin_once(0.02)  # a wait that SIGINT interrupts (raises Interrupted)
+            self.loop.spin_once(0.02)  # a wait that SIGINT/SIGTERM interrupts (raises Interrupted)
 
     def run(self) -> None:
         # The sensors subscription comes only after the writers matched: the world starts

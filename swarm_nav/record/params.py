@@ -1,6 +1,6 @@
 """Defaults of the recorder (one frozen dataclass, one ROS parameter per field) and their checks.
 
-Pure: the orchestrator validates a config against the same fields without rclpy.
+Pure (no rclpy): the node declares one parameter per field and validate() checks them.
 """
 
 from __future__ import annotations

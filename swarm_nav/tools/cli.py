@@ -1,16 +1,16 @@
 """swarm-nav: the project's own small ROS tools (ros2cli and rosbag2 are not in the wheels).
 
-    swarm-nav topics [-t] [--domain N | --trial DIR]        like `ros2 topic list`
+    swarm-nav topics [-t] [-c] [-v] [--domain N | --trial DIR]  like `ros2 topic list`
     swarm-nav echo TOPIC [TYPE] [--once] [--field a.b]      like `ros2 topic echo`
     swarm-nav bag info BAG                                  like `ros2 bag info`
     swarm-nav bag replay BAG [--rate R] [--topics T ...]    like `ros2 bag play`
     swarm-nav bag recover BAG [-o OUT | --in-place]         repair a killed recorder's bag
     swarm-nav render BAG -o FILE.png|FILE.gif [--time S]    trajectories, roles, IR links
     swarm-nav plot RUN_DIR                                  Fig. 4, success rate, Table I
-    swarm-nav metrics BAG                                   time to target, D path length
+    swarm-nav metrics BAG [--check]                         outcome, time to target, D path
 
 Exit codes: 0 done (also after Ctrl-C), 1 runtime failure, 2 usage error.
-The ROS verbs import rclpy when they run; bag, render, plot and metrics never do.
+The ROS verbs (topics, echo, bag replay) import rclpy when they run; the others never do.
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """Differential-drive kinematics of the e-puck: body twist <-> wheel speeds, and wheel limits.
 
-Pure numpy (no pymunk), so controllers and tools may use the same clamp the world applies.
+Pure numpy (no pymunk). clamp_twist is the world's rule (both wheels scaled alike); the
+controllers limit their own commands with motion.limit_velocity, which keeps the yaw rate first.
 """
 
 from __future__ import annotations
