@@ -66,7 +66,9 @@ CLK_TCK = os.sysconf("SC_CLK_TCK")
 
 def _busy_jiffies() -> tuple[int, int]:
     """(busy, total) CPU jiffies of the whole machine since boot, from /proc/stat."""
-    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    # user nice system idle iowait irq softirq steal; guest and guest_nice (the last two) are
+    # already counted in user and nice
+    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:9]]
     idle = fields[3] + fields[4]  # idle + iowait
     return sum(fields) - idle, sum(fields)
 

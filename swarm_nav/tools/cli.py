@@ -18,41 +18,31 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 from swarm_nav.tools.ros_env import ToolError
 
 PROG = "swarm-nav"
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{text} must be > 0")
-    return value
+def _checked(convert: Callable[[str], Any], kind: str, ok: Callable[[Any], bool],
+             rule: str) -> Callable[[str], Any]:
+    """An argparse type: `convert`, then `ok`, each failure a one-line usage error."""
+    def parse(text: str) -> Any:
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {kind}") from None
+        if not ok(value):
+            raise argparse.ArgumentTypeError(f"{text} must be {rule}")
+        return value
+    return parse
 
 
-def _nonnegative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text} must be >= 0")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text} must be >= 1")
-    return value
+_positive_float = _checked(float, "a number", lambda v: v > 0, "> 0")
+_nonnegative_float = _checked(float, "a number", lambda v: not v < 0, ">= 0")
+_positive_int = _checked(int, "an integer", lambda v: v >= 1, ">= 1")
 
 
 def _add_graph_options(parser: argparse.ArgumentParser) -> None:
@@ -275,15 +265,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     try:
         return VERBS[args.verb](args)
-    except ToolError as exc:
+    except (ToolError, FileNotFoundError) as exc:
         print(f"{PROG} {args.verb}: error: {exc}", file=sys.stderr)
         return 2
-    except FileNotFoundError as exc:
-        print(f"{PROG} {args.verb}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        return 0
-    except BrokenPipeError:
+    except (KeyboardInterrupt, BrokenPipeError):
         return 0
 
 
