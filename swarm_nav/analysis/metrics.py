@@ -26,12 +26,9 @@ from mcap.records import Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
-from swarm_nav.core.types import EventKind, Role
+from swarm_nav.core.types import CLOCK_TOPIC, EVENTS_TOPIC, STATE_TOPIC, EventKind, Role
 from swarm_nav.record.reader import BagMessage, read_bag
 
-STATE_TOPIC = "/world/state"
-EVENTS_TOPIC = "/experiment/events"
-CLOCK_TOPIC = "/clock"
 OUTCOMES = {EventKind.TARGET_REACHED: "reached", EventKind.TIMEOUT: "timeout",
             EventKind.TRIAL_ABORTED: "aborted"}
 

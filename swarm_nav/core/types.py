@@ -154,6 +154,14 @@ class WorldSnapshot:
     links: tuple[Link, ...] = field(default=())
 
 
+# The topic contract's shared topic names (docs/hardware.md); per-robot topics live under
+# robot_namespace().
+TX_TOPIC = "/swarm/tx"
+CLOCK_TOPIC = "/clock"
+STATE_TOPIC = "/world/state"
+EVENTS_TOPIC = "/experiment/events"
+
+
 def robot_namespace(robot_id: int) -> str:
     """ROS namespace of a robot: /robot_03 (two digits or more)."""
     return f"/robot_{robot_id:02d}"

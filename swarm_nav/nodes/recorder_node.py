@@ -73,6 +73,7 @@ from rclpy.subscription import Subscription
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from swarm_nav.core.types import CLOCK_TOPIC
 from swarm_nav.nodes.drain import arm_teardown_deadline
 from swarm_nav.record import schema
 from swarm_nav.record.params import (
@@ -85,7 +86,6 @@ from swarm_nav.record.params import (
 from swarm_nav.record.writer import BagWriter, qos_profiles_yaml
 
 EXIT_BAD_CONFIG = 2
-CLOCK_TOPIC = "/clock"
 
 
 class _NeverExecuted(CallbackGroup):

@@ -19,7 +19,6 @@ from pathlib import Path
 import rclpy
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from swarm_nav_msgs.msg import NavMessage, SensorFrame
@@ -38,12 +37,8 @@ from swarm_nav.nodes.drain import (
     arm_teardown_deadline,
     lockstep_node_options,
 )
+from swarm_nav.nodes.qos import DATA_QOS
 from swarm_nav.nodes.ros_params import declare, declare_dataclass
-
-QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
 
 
 class RobotNode(Node):
@@ -78,15 +73,15 @@ class RobotNode(Node):
         self.ticks = 0
         self._reported_drops = 0
 
-        self.tx_pub = self.create_publisher(NavMessage, "/swarm/tx", QOS)
-        self.cmd_pub = self.create_publisher(TwistStamped, "cmd_vel", QOS)
+        self.tx_pub = self.create_publisher(NavMessage, t.TX_TOPIC, DATA_QOS)
+        self.cmd_pub = self.create_publisher(TwistStamped, "cmd_vel", DATA_QOS)
         # use_sim_time: the frame's stamp *is* the sim time of its tick (the world stamps both
         # from one clock), so the node clock follows the frames instead of a /clock
         # subscription: one delivery and one wake-up fewer per robot per tick.
         self.clock_from_frames = bool(self.get_parameter("use_sim_time").value)
         if self.clock_from_frames:
             for sub in list(self.subscriptions):
-                if sub.topic_name == "/clock":
+                if sub.topic_name == t.CLOCK_TOPIC:
                     self.destroy_subscription(sub)
         self.loop = DrainLoop(self, stop)
         self.get_logger().info(
@@ -141,7 +136,7 @@ class RobotNode(Node):
         self.wait_for_subscribers()
         # Frames in and answers out travel as CDR bytes (nodes/cdr.py): about 10x cheaper than
         # building rclpy message objects, on the critical path of every tick.
-        self.create_subscription(SensorFrame, "sensors", self._on_frame, QOS, raw=True)
+        self.create_subscription(SensorFrame, "sensors", self._on_frame, DATA_QOS, raw=True)
         while True:
             self.loop.spin_once(1.0)
 

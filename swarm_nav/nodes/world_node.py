@@ -22,7 +22,6 @@ import yaml
 from geometry_msgs.msg import Point, TwistStamped
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import ColorRGBA
@@ -42,21 +41,9 @@ from swarm_nav.nodes.drain import (
     arm_teardown_deadline,
     lockstep_node_options,
 )
+from swarm_nav.nodes.qos import DATA_QOS, EVENTS_QOS
 from swarm_nav.nodes.ros_params import declare, declare_dataclass
 from swarm_nav.world.world import World, validate_roster
-
-# Reliable with a deep history: in lockstep at most a few messages per topic are in flight, and
-# the recorder must never lose one when it falls a little behind.
-DATA_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
-# Late joiners (echo, a recorder started late) still get every event of the trial.
-EVENTS_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
-TX_TOPIC = "/swarm/tx"
 
 ROLE_COLORS = {
     t.Role.T: ColorRGBA(r=0.85, g=0.1, b=0.1, a=1.0),
@@ -104,10 +91,10 @@ class WorldNode(Node):
         self.drops = DropCounter()
         self.ids = [r.robot_id for r in self.roster]
 
-        self.clock_pub = self.create_publisher(Clock, "/clock", DATA_QOS)
-        self.state_pub = self.create_publisher(WorldState, "/world/state", DATA_QOS)
+        self.clock_pub = self.create_publisher(Clock, t.CLOCK_TOPIC, DATA_QOS)
+        self.state_pub = self.create_publisher(WorldState, t.STATE_TOPIC, DATA_QOS)
         self.markers_pub = self.create_publisher(MarkerArray, "/world/markers", 10)
-        self.events_pub = self.create_publisher(TrialEvent, "/experiment/events", EVENTS_QOS)
+        self.events_pub = self.create_publisher(TrialEvent, t.EVENTS_TOPIC, EVENTS_QOS)
         self.sensor_pubs = {
             rid: self.create_publisher(
                 SensorFrame, f"{t.robot_namespace(rid)}/sensors", DATA_QOS)
@@ -116,7 +103,7 @@ class WorldNode(Node):
         # Replies of the tick being waited for, keyed by robot id.
         self.pending_tx: dict[int, t.NavPayload] = {}
         self.pending_cmd: dict[int, t.VelocityCommand] = {}
-        self.create_subscription(NavMessage, TX_TOPIC, self._on_tx, DATA_QOS, raw=True)
+        self.create_subscription(NavMessage, t.TX_TOPIC, self._on_tx, DATA_QOS, raw=True)
         for rid in self.ids:
             self.create_subscription(
                 TwistStamped, f"{t.robot_namespace(rid)}/cmd_vel",
@@ -240,13 +227,13 @@ class WorldNode(Node):
                     or self.count_publishers(f"{ns}/cmd_vel") < 1
                     or self.count_subscribers(f"{ns}/cmd_vel") < 1 + extra):
                 missing.append(rid)
-        if self.count_publishers(TX_TOPIC) < len(self.ids) - len(missing):
+        if self.count_publishers(t.TX_TOPIC) < len(self.ids) - len(missing):
             # Some robot's /swarm/tx publisher is still unknown: wait for everybody.
             missing = missing or list(self.ids)
-        if extra and (self.count_subscribers("/world/state") < 1
-                      or self.count_subscribers("/clock") < 1
-                      or self.count_subscribers(TX_TOPIC) < 2
-                      or self.count_subscribers("/experiment/events") < 1):
+        if extra and (self.count_subscribers(t.STATE_TOPIC) < 1
+                      or self.count_subscribers(t.CLOCK_TOPIC) < 1
+                      or self.count_subscribers(t.TX_TOPIC) < 2
+                      or self.count_subscribers(t.EVENTS_TOPIC) < 1):
             missing = missing or list(self.ids)
         return missing
 

@@ -115,13 +115,14 @@ def format_info(info: BagInfo, sim_span_s: tuple[float, float] | None = None,
 
 def describe(bag: str | os.PathLike[str]) -> str:
     """The whole `bag info` text of a bag (directory or .mcap file)."""
-    from swarm_nav.analysis.metrics import EVENTS_TOPIC, clock_span_s, load_events
+    from swarm_nav.analysis.metrics import clock_span_s, load_events
+    from swarm_nav.core.types import CLOCK_TOPIC, EVENTS_TOPIC
 
     info = bag_info(bag)
     incomplete = not info.complete
     span = events = None
     with contextlib.suppress(Exception):  # extras only: a foreign bag may not decode
-        if "/clock" in info.topics:
+        if CLOCK_TOPIC in info.topics:
             span = clock_span_s(bag, allow_incomplete=incomplete)
         if info.topics.get(EVENTS_TOPIC, None) is not None and \
                 info.topics[EVENTS_TOPIC].type == "swarm_nav_msgs/msg/TrialEvent":

@@ -26,12 +26,12 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any, TextIO
 
+from swarm_nav.core.types import CLOCK_TOPIC
 from swarm_nav.record.reader import BagInfo, bag_info, read_bag
 from swarm_nav.tools import msg_yaml
 from swarm_nav.tools.bag import ReplayQos, playable, replay_qos
 from swarm_nav.tools.ros_env import ToolError, init_rclpy, interrupted_during
 
-CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 
 
