@@ -225,3 +225,25 @@ def test_the_verb_refuses_what_is_not_a_run(tmp_path: Path, capsys) -> None:
     assert cli.main(["report", str(run), "-o", str(tmp_path / "R.txt")]) == 2
     assert "name it FILE.md" in capsys.readouterr().err
     assert not (tmp_path / "R.md").exists()
+
+
+@pytest.mark.parametrize("beyond", sorted((CONFIG / "beyond").glob("*.yaml")), ids=lambda p: p.stem)
+def test_beyond_configs_repeat_their_counterparts_but_for_the_algorithms(beyond: Path) -> None:
+    """Each beyond-the-paper config is its reproduction counterpart with other algorithms: the
+    same setting and seed, so the report pairs their trials (issue 13, part 3)."""
+    counterpart = (CONFIG / "paper_fig4.yaml" if beyond.stem == "fig4"
+                   else CONFIG / "sensitivity" / beyond.name)
+    ours, theirs = (load_experiment(p) for p in (beyond, counterpart))
+    assert set(ours.config.algorithms) == {"adaptive", "hoff_cardinality"}
+    assert not set(ours.config.algorithms) & set(theirs.config.algorithms)
+
+    def simulated(e) -> dict:
+        return {k: v for k, v in e.resolved.items() if k not in ("name", "algorithms", "runtime")}
+
+    assert simulated(ours) == simulated(theirs)
+
+    def trials(e) -> dict:
+        return {(s.population, s.arrangement, s.repeat): (s.seed, s.roster)
+                for s in trial_specs(e)}
+
+    assert trials(ours) == trials(theirs)
