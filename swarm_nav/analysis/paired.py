@@ -113,6 +113,8 @@ def paired_bootstrap(b: np.ndarray, c: np.ndarray, statistic) -> Estimate:
         return Estimate(value, value, value)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", category=sps.DegenerateDataWarning)
+        # BCa of a constant ratio divides by zero: the non-finite interval is handled below
+        warnings.simplefilter("ignore", category=RuntimeWarning)
         res = sps.bootstrap((b, c), statistic, paired=True, vectorized=True,
                             n_resamples=N_RESAMPLES, confidence_level=0.95, method="BCa",
                             rng=np.random.default_rng(BOOTSTRAP_SEED))
