@@ -575,7 +575,7 @@ def beyond_section(runs: Sequence[Run], primary: Run | None, fig_dir: Path,
         if any(r is primary for r in pool.runs) and len(populations) >= 2:
             png = plot_fig4(groups,
                             fig_dir / "beyond_fig4_time_vs_population.png",
-                            title=f"{_pool_name(pool)}: restricted mean time to target "
+                            title=f"{_pool_name(pool)}\nrestricted mean time to target "
                                   f"(timeouts at {pool.limit_s:g} s), 95 % CI; reached/n")
             pngs.append(png)
             body.append(f"![Fig. 4 with the new algorithms]({link_dir}/{png.name})\n")
