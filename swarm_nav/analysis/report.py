@@ -501,8 +501,8 @@ def definitions() -> str:
 """
 
 
-BEYOND_MARK = {beyond_mod.BETTER: "▲ better", beyond_mod.NO_WORSE: "= no worse",
-               beyond_mod.NOT_SHOWN_WORSE: "≈ not shown worse", beyond_mod.WORSE: "▼ worse",
+BEYOND_MARK = {beyond_mod.BETTER: "▲", beyond_mod.NO_WORSE: "=",
+               beyond_mod.NOT_SHOWN_WORSE: "≈", beyond_mod.WORSE: "▼",
                beyond_mod.INCONCLUSIVE: "?", beyond_mod.NOT_FEASIBLE: "n/f"}
 
 
