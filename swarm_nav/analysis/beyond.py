@@ -105,16 +105,11 @@ def pools(runs: Sequence[Run]) -> list[Pool]:
     return out
 
 
-def _feasible(cmps: Sequence[PairedComparison]) -> bool:
-    rates = [r for c in cmps for r in (c.baseline_success, c.candidate_success) if r is not None]
-    return bool(rates) and max(rates) >= claims_mod.FEASIBLE_SUCCESS
-
-
 def cell_verdict(against: Sequence[PairedComparison]) -> str:
     """adaptive at one population, from its comparisons with can and with cardinality."""
     if len(against) < len(BASELINES) or any(c.n_pairs == 0 for c in against):
         return INCONCLUSIVE
-    if not _feasible(against):
+    if not any(claims_mod.feasible(c) for c in against):
         return NOT_FEASIBLE
     gains = [c.relative_gain for c in against]
     if (any(c.n_pairs < claims_mod.MIN_PAIRS for c in against)

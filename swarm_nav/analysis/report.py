@@ -551,7 +551,8 @@ def beyond_section(runs: Sequence[Run], primary: Run | None, fig_dir: Path,
                         "adaptive is not judged here.\n")
         groups = summarize(pool.rows, pool.limit_s)
         success = {(g.algorithm, g.population): g.success_rate for g in groups}
-        verdicts = {n: v for n, _, v in beyond_mod.cells(pool)} if pool.judged else {}
+        judged = beyond_mod.cells(pool) if pool.judged else []
+        verdicts = {n: v for n, _, v in judged}
         populations = sorted({int(r["population"]) for r in pool.rows})
         header = ["robots", "success " + " / ".join(pool.algorithms)]
         keys = [(b, c) for c in beyond_mod.NEW_ALGORITHMS for b in beyond_mod.BASELINES
@@ -579,14 +580,11 @@ def beyond_section(runs: Sequence[Run], primary: Run | None, fig_dir: Path,
                                   f"(timeouts at {pool.limit_s:g} s), 95 % CI; reached/n")
             pngs.append(png)
             body.append(f"![Fig. 4 with the new algorithms]({link_dir}/{png.name})\n")
-        if pool.judged:
+        if judged:
             side = float(pool.flat["arena.side_m"])
-            rest = json.dumps({k: v for k, v in pool.flat.items()
-                               if k != "arena.side_m" and not any(
-                                   k == p or k.startswith(p + ".") for p in PROTOCOL_KEYS)},
-                              sort_keys=True)
+            rest = pool.runs[0].setting(without="arena.side_m")
             grid = map_cells.setdefault((rest, str(pool.runs[0].config.get("seed"))), {})
-            for n, against, verdict in beyond_mod.cells(pool):
+            for n, against, verdict in judged:
                 grid.setdefault((side, n), (beyond_mod.stricter_baseline(against), verdict))
     counts = {v: every.count(v) for v in dict.fromkeys(every)}
     goal = beyond_mod.goal_verdict(every)
