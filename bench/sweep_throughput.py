@@ -13,7 +13,7 @@ plots included). Modes:
 - cluster-local-2: the in-process backend on `--cluster local:2` (two Dask worker processes).
 Also the in-process runner's real-time factor at 12 robots (one trial, median of 5 repeats)
 and a profile of where its time goes (cProfile, top functions by own time).
-Nothing here asserts: it prints numbers and writes them to --out.
+Nothing here asserts: it prints numbers and adds them to --out (one entry per invocation).
 """
 
 from __future__ import annotations
@@ -104,6 +104,7 @@ def main() -> int:
     args = parser.parse_args()
     overrides = sweep_overrides(args.trials)
     load = os.getloadavg()[0]
+    started_utc = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     print(f"sweep: {overrides}; load average at start {load:.1f} on {os.cpu_count()} cores")
     results = []
     with tempfile.TemporaryDirectory(prefix="swarm_nav-throughput-") as tmp:
@@ -122,9 +123,20 @@ def main() -> int:
             continue
         print(f"{row['mode']:<16} {row['trials']:>6} {row['wall_s']:>8} "
               f"{row['trials_per_min']:>10} {row['sim_s_per_wall_s']:>14}")
-    args.out.write_text(json.dumps({"overrides": overrides, "load_average_start": load,
-                                    "modes": results, "inprocess_rtf_12": rtf}, indent=2))
+    record = {"measured_utc": started_utc, "overrides": overrides, "load_average_start": load,
+              "modes": results, "inprocess_rtf_12": rtf}
+    args.out.write_text(json.dumps({"invocations": [*earlier_invocations(args.out), record]},
+                                   indent=2))
     return 0
+
+
+def earlier_invocations(path: Path) -> list[dict]:
+    """The invocations already in --out, so that each run adds to the record (a file of one
+    bare invocation, the format before 2026-12-16, counts as one)."""
+    if not path.exists():
+        return []
+    data = json.loads(path.read_text())
+    return data.get("invocations", [data])
 
 
 if __name__ == "__main__":
