@@ -102,6 +102,8 @@ def main() -> int:
     parser.add_argument("--modes", nargs="+", default=list(MODES), choices=list(MODES))
     parser.add_argument("--out", type=Path, default=REPO / "bench" / "sweep_results.json")
     args = parser.parse_args()
+    # Read --out before the sweep, not after it: an unreadable file then costs nothing measured.
+    earlier = earlier_invocations(args.out)
     overrides = sweep_overrides(args.trials)
     load = os.getloadavg()[0]
     started_utc = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
@@ -125,8 +127,7 @@ def main() -> int:
               f"{row['trials_per_min']:>10} {row['sim_s_per_wall_s']:>14}")
     record = {"measured_utc": started_utc, "overrides": overrides, "load_average_start": load,
               "modes": results, "inprocess_rtf_12": rtf}
-    args.out.write_text(json.dumps({"invocations": [*earlier_invocations(args.out), record]},
-                                   indent=2))
+    args.out.write_text(json.dumps({"invocations": [*earlier, record]}, indent=2))
     return 0
 
 
