@@ -105,15 +105,16 @@ def test_bad_driver_data_is_dropped_and_counted_and_the_robot_keeps_running(
                              lambda m: twists.append((time.monotonic(), m)), 10)
     sent = {"nan": 0, "old": 0}
 
-    def publish_all(k: int, silent: set[int]) -> None:
+    def publish_all(k: int, silent: set[int], clean: bool = False) -> None:
         for i, pub in enumerate(ranges):
             if i in silent:
                 continue
-            value = math.nan if i == 1 and k % 2 else 0.02
-            sent["nan"] += i == 1 and k % 2
+            nan = not clean and i == 1 and k % 2 == 1
+            value = math.nan if nan else 0.02
+            sent["nan"] += nan
             pub.publish(Range(header=Header(stamp=_stamp(k)), range=value, min_range=0.0,
                               max_range=0.04, field_of_view=0.26))
-        if k % 5 == 4:  # an old reading arrives late on ps2
+        if not clean and k % 5 == 4:  # an old reading arrives late on ps2
             ranges[2].publish(Range(header=Header(stamp=_stamp(k - 3)), range=0.001,
                                     min_range=0.0, max_range=0.04))
             sent["old"] += 1
@@ -127,7 +128,15 @@ def test_bad_driver_data_is_dropped_and_counted_and_the_robot_keeps_running(
         while (any(p.get_subscription_count() < 1 for p in [*ranges, board])
                or node.count_subscribers(f"{NS}/sensors") < 2) and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
-        k = 0
+        # Our side matching first does not mean the bridge's best-effort readers have matched
+        # us: a sample sent in between is lost, not dropped and counted. So half a second of
+        # clean readings first, none of them counted.
+        for k in range(10):
+            publish_all(k, set(), clean=True)
+            stop = time.monotonic() + 0.05
+            while time.monotonic() < stop:
+                executor.spin_once(timeout_sec=0.01)
+        k = 10
         silent_since = None
         end = time.monotonic() + 3.3
         while time.monotonic() < end:
