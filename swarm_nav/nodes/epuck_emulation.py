@@ -80,7 +80,11 @@ class EpuckDriverEmulation:
         return {rid: p for rid, (p, since) in self._tx.items() if since >= tick - HOLD_TICKS}
 
     def publish(self, frames: dict[int, t.SensorFrame], tick: int, period_ns: int) -> None:
-        stamp = convert.tick_stamp(tick, period_ns)
+        # Stamped with this node's clock, as a driver stamps its readings: before the trial
+        # starts the world publishes the starting pose's readings every period (world_node
+        # waits for every robot's first answer), and a bridge drops a repeated stamp.
+        stamp = self._node.get_clock().now().to_msg()
+        sent_at = convert.tick_stamp(tick, period_ns)  # what a NavMessage's stamp means
         for rid, frame in frames.items():
             prefix = f"robot_{rid:02d}"
             for i, (pub, reading) in enumerate(zip(self._ranges[rid], frame.proximity_m,
@@ -93,7 +97,7 @@ class EpuckDriverEmulation:
             self._boards[rid].publish(IrReceptionArray(
                 header=convert.header(stamp, convert.base_frame(rid)), robot_id=rid,
                 receptions=[IrReception(
-                    message=convert.nav_to_msg(rec.payload, stamp), range_m=rec.range_m,
+                    message=convert.nav_to_msg(rec.payload, sent_at), range_m=rec.range_m,
                     bearing_rad=rec.bearing_rad) for rec in frame.receptions]))
 
     def missing(self, ids: list[int]) -> list[int]:

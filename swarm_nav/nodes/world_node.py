@@ -156,11 +156,7 @@ class WorldNode(Node):
         # while /clock and /world/state only feed the recorder and tools, so they go out while
         # the robots compute. Each publish costs about 50 us of CPU here.
         tick = self.world.tick
-        if self.emulation is not None:
-            self.emulation.publish(frames, tick, self.period_ns)
-        else:
-            for rid, frame in frames.items():
-                self.sensor_pubs[rid].publish(cdr.encode_sensor_frame(frame, self.period_ns))
+        self._publish_frames(frames)
         self.clock_pub.publish(cdr.encode_clock(tick * self.period_ns))
         self.state_pub.publish(cdr.encode_world_state(snapshot, self.period_ns))
         if self.settings.markers_rate_hz > 0:
@@ -177,6 +173,13 @@ class WorldNode(Node):
                 cost = time.monotonic() - now
                 self.next_markers_wall = now + max(1.0 / self.settings.markers_rate_hz,
                                                    cost / MARKERS_MAX_SHARE)
+
+    def _publish_frames(self, frames: dict[int, t.SensorFrame]) -> None:
+        if self.emulation is not None:
+            self.emulation.publish(frames, self.world.tick, self.period_ns)
+        else:
+            for rid, frame in frames.items():
+                self.sensor_pubs[rid].publish(cdr.encode_sensor_frame(frame, self.period_ns))
 
     def _publish_events(self, events) -> None:
         for event in events:
@@ -226,11 +229,38 @@ class WorldNode(Node):
         for rid in missing:
             self._publish_events([self.world.mark_unresponsive(rid, "never came up")])
 
+    def _wait_for_first_answers(self, frames: dict[int, t.SensorFrame]) -> None:
+        """Real-time mode: the trial's clock starts once every robot has answered its first
+        readings. The graph (wait_for_swarm) only says that every endpoint exists, not that
+        every link between them has matched: in emulation the bridge's frames may not reach its
+        robot_node for a second or more on a loaded machine, while the other robots already
+        drive, and a T that starts talking late leaves a D that began within its range out of
+        it. Until then the starting pose's readings go out every period, as a driver publishes
+        before anyone listens, and nothing moves. A robot still silent after
+        `startup_timeout_s` is declared unresponsive, as one that never came up is."""
+        period = self.params.timing.control_period_s
+        deadline = time.monotonic() + self.settings.startup_timeout_s
+
+        def silent() -> list[int]:
+            return [r for r in self.world.responsive_ids if r not in self.barrier.commands]
+
+        while (waiting := silent()) and time.monotonic() < deadline:
+            self._publish_frames(frames)
+            end = time.monotonic() + period
+            while (remaining := end - time.monotonic()) > 0 and silent():
+                self.loop.spin_once(remaining)
+        for rid in waiting:
+            self._publish_events([self.world.mark_unresponsive(
+                rid, f"no answer to its first readings within "
+                     f"{self.settings.startup_timeout_s:g} s")])
+
     # --- the loop -----------------------------------------------------------------------------
 
     def run(self) -> None:
         self.wait_for_swarm()
         frames, snapshot = self.world.sense(), self.world.snapshot()
+        if self.settings.mode != "lockstep":
+            self._wait_for_first_answers(frames)
         self._publish_events([self.world.start_event()])
         self.first_tick_wall = time.monotonic()
         self.first_tick_unix = time.time()

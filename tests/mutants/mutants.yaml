@@ -251,3 +251,10 @@
   original: "seed = trial_seed(cfg.seed, population, arrangement, repeat)"
   mutated: "seed = trial_seed(cfg.seed + round(cfg.arena.side_m * 100), population, arrangement, repeat)"
   tests: [tests/unit/test_sweep_seeds.py]
+
+- id: realtime-starts-before-every-robot-answered
+  why: a real-time world steps while a robot's link is still matching (the others drive off)
+  file: swarm_nav/nodes/world_node.py
+  original: "            self._wait_for_first_answers(frames)"
+  mutated: "            pass"
+  tests: ["tests/system/test_world_node.py::test_realtime_trial_starts_only_once_every_robot_has_answered"]

@@ -232,3 +232,67 @@ def test_forged_tx_and_cmd_vel_are_dropped_and_counted(ros_env, ros_context,
     assert len(d_poses) == 1, sorted(d_poses)[:3]
     assert np.allclose(d_poses.pop(), (-0.8, -0.8, 1.0), rtol=0.0, atol=1e-12)
 
+
+
+def test_realtime_trial_starts_only_once_every_robot_has_answered(ros_env, ros_context,
+                                                                  tmp_path: Path) -> None:
+    """Real-time mode: the test process plays robots 0 and 1, and robot 1 stays silent until
+    the world has sent it its tick-0 frame three times. The world must not step before that
+    answer (a robot whose link matched late would otherwise find the others already moving),
+    and it runs the trial to its limit after it."""
+    from geometry_msgs.msg import TwistStamped
+    from ros_peer import PERIOD_NS, nav, twist
+    from swarm_nav_msgs.msg import NavMessage, SensorFrame, WorldState
+
+    from swarm_nav.nodes.qos import DATA_QOS
+
+    roster_file = tmp_path / "pair.yaml"
+    roster_file.write_text(yaml.safe_dump(PAIR))
+    result_file = tmp_path / "world.json"
+    node = rclpy.create_node("late_robots", context=ros_context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    tx = {rid: node.create_publisher(NavMessage, "/swarm/tx", DATA_QOS) for rid in (0, 1)}
+    cmd = {rid: node.create_publisher(TwistStamped, f"/robot_{rid:02d}/cmd_vel", DATA_QOS)
+           for rid in (0, 1)}
+    frames_of_1: list[int] = []
+    answered_1 = {"at_state": None}
+    states: list[int] = []
+
+    def answer(rid: int, tick: int) -> None:
+        tx[rid].publish(nav(tick, rid, role=NavMessage.ROLE_T if rid == 0 else NavMessage.ROLE_D,
+                            emitting=rid == 0, cardinality=0, distance_m=0.0))
+        cmd[rid].publish(twist(tick * PERIOD_NS))
+
+    def on_frame(frame) -> None:
+        if frame.robot_id == 1:
+            frames_of_1.append(frame.tick)
+            if len(frames_of_1) < 3:
+                return  # silent: the link to robot 1 "has not matched" yet
+            if answered_1["at_state"] is None:
+                answered_1["at_state"] = len(states)
+        answer(frame.robot_id, frame.tick)
+
+    for rid in (0, 1):
+        node.create_subscription(SensorFrame, f"/robot_{rid:02d}/sensors", on_frame, DATA_QOS)
+    node.create_subscription(WorldState, "/world/state", lambda s: states.append(s.tick),
+                             DATA_QOS)
+    world = start("world_node", ros_env, tmp_path / "world.log",
+                  "-p", f"roster_file:={roster_file}", "-p", "mode:=realtime",
+                  "-p", f"timing.time_limit_s:={LIMIT_TICKS / 10}",
+                  "-p", f"result_file:={result_file}", "-p", "markers_rate_hz:=0.0")
+    try:
+        waits.wait_until(lambda: world.poll() is not None, 120, "the world's exit",
+                         step=lambda: executor.spin_once(timeout_sec=0.05))
+        assert world.wait(timeout=30) == 0, (tmp_path / "world.log").read_text()
+    finally:
+        stop([world])
+        node.destroy_node()
+    result = json.loads(result_file.read_text())
+    # Robot 1's first three frames were all tick 0: the world repeated the starting readings
+    # and did not step while robot 1 was silent; no /world/state went out before its answer.
+    assert frames_of_1[:3] == [0, 0, 0], frames_of_1[:5]
+    assert answered_1["at_state"] == 0, states[:5]
+    assert result["unresponsive"] == []
+    assert result["outcome"] == "timeout" and result["ticks"] == LIMIT_TICKS
+    assert result["events"][0]["kind"] == "TRIAL_STARTED"
