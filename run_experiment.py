@@ -10,6 +10,7 @@
     python run_experiment.py --live               # watch it in Foxglove: ws://localhost:8765
     python run_experiment.py --config study.yaml --backend inprocess --until-decided \
         --max-pairs 300 --looks 5                 # sequential: until each claim is decided
+    python run_experiment.py --config study.yaml --check   # validate only: nothing run or written
 
 Exit codes: 0 the trials ran (whatever their outcomes), 1 runtime failure or a --verify
 without agreement, 2 bad config or usage (nothing started, nothing written), 130 interrupted.
@@ -99,6 +100,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--looks", type=int, default=None, metavar="K",
                         help=f"with --until-decided: looks up to --max-pairs (default "
                              f"{DEFAULT_LOOKS})")
+    parser.add_argument("--check", action="store_true",
+                        help="validate the config and the options (a --resume's too), print "
+                             "what would run and exit 0; nothing is run or written (a bad "
+                             "config exits 2 as it would otherwise)")
     args = parser.parse_args(argv)
     if (args.max_pairs is not None or args.looks is not None) and not args.until_decided:
         parser.error("--max-pairs and --looks are for --until-decided")
@@ -209,6 +214,25 @@ def sequential_status(plan) -> str:
     claims = ", ".join(f"({r.claim.key}) {r.verdict}" for r in plan.claims)
     state = "done" if plan.done else "running"
     return f"sequential ({state}; v2 claims: {claims}): " + "; ".join(parts)
+
+
+def check_text(experiment: Experiment, out_dir: Path, resumed: bool, design) -> str:
+    """What --check prints: the validated experiment and what it would run (its trials, for a
+    sequential study the most it can run and the looks)."""
+    cfg = experiment.config
+    arrangements = {n: len(experiment.arrangements(n)) for n in cfg.populations}
+    if design is None:
+        trials = cfg.repeats * sum(arrangements.values()) * len(cfg.algorithms)
+        plan = f"{trials} trial(s) ({cfg.repeats} repeat(s) of every arrangement)"
+    else:
+        most = sum(math.ceil(design.max_pairs / max(1, a)) * a for a in arrangements.values())
+        plan = (f"at most {most * len(cfg.algorithms)} trial(s), a sequential study (v2 rules: "
+                f"--max-pairs {design.max_pairs} --looks {design.looks}, looks at "
+                f"{', '.join(map(str, design.sizes))} pairs a population)")
+    where = "resume" if resumed else "out"
+    return (f"config ok: '{cfg.name}' from {experiment.source}: {plan}; algorithms "
+            f"{', '.join(cfg.algorithms)}; populations {', '.join(map(str, cfg.populations))}; "
+            f"{cfg.runtime.backend} backend; --{where} {out_dir}; nothing run (--check)")
 
 
 class StopOnSignal:
@@ -345,6 +369,9 @@ def main(argv: list[str] | None = None) -> int:
         return error(f"config error: {exc}" if "--resume" not in str(exc)
                      and "--out" not in str(exc) and "--until" not in str(exc)
                      else f"error: {exc}")
+    if args.check:
+        print(check_text(experiment, out_dir, resumed, design))
+        return 0
     live_port = experiment.config.runtime.live_port
     if live_port and args.cluster is not None:
         return error("error: --live serves trials that run on this machine, not with --cluster")

@@ -85,3 +85,24 @@ def test_usage_errors_exit_2_naming_the_flag(study, tmp_path) -> None:
     assert not (tmp_path / "b").exists()
     bad = run("--resume", str(study), "--until-decided", "--max-pairs", "20")
     assert bad.returncode == 2 and "--max-pairs 12" in bad.stderr
+
+
+def tree(path: Path) -> dict[str, tuple[int, int]]:
+    return {str(p.relative_to(path)): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in sorted(path.rglob("*")) if p.is_file()}
+
+
+def test_check_validates_a_resume_and_writes_nothing(study, tmp_path) -> None:
+    """--check on a finished study: its saved design is read back and printed, nothing in the
+    directory changes; with a design that differs from the saved one it exits 2 like a run."""
+    before = tree(study)
+    done = run("--resume", str(study), "--check")
+    assert done.returncode == 0, done.stderr
+    assert "--max-pairs 12 --looks 2" in done.stdout and "nothing run" in done.stdout
+    assert tree(study) == before
+    bad = run("--resume", str(study), "--until-decided", "--max-pairs", "20", "--check")
+    assert bad.returncode == 2 and "--max-pairs 12" in bad.stderr
+    fresh = run(*TINY, "--out", str(tmp_path / "new"), "--until-decided", "--max-pairs", "12",
+                "--check")
+    assert fresh.returncode == 0 and "at most 24 trial(s)" in fresh.stdout, fresh.stderr
+    assert not (tmp_path / "new").exists()
