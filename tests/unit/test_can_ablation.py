@@ -77,9 +77,20 @@ def test_the_table_shows_the_errors_and_a_partial_cell() -> None:
     assert "| errors |" in table.splitlines()[0]
 
 
+def test_config_gives_the_decisive_ablation_its_trials() -> None:
+    specs = bench.specs_from_config(REPO / "config" / "decisive" / "can_ablation_2.53.yaml")
+    assert {s.population for s in specs} == {4, 6, 9, 12}
+    assert {s.world.arena.side_m for s in specs} == {2.53}
+    assert {s.world.medium.ir_range_m for s in specs} == {0.40}
+    for n in (4, 6, 9, 12):
+        for algorithm in bench.ALGORITHMS:
+            mine = [s for s in specs if s.population == n and s.algorithm == algorithm]
+            assert len(mine) == 32, (n, algorithm, len(mine))  # 8 repeats x 4 arrangements
+
+
 def test_a_config_with_other_algorithms_is_refused(tmp_path) -> None:
     out = [tmp_path / name for name in ("t.md", "t.csv", "t_trials.csv")]
-    code = bench.main(["--config", str(REPO / "config" / "paper_fig4.yaml"),
+    code = bench.main(["--config", str(REPO / "config" / "decisive" / "paper_2.53.yaml"),
                        "--report-only", "--out", str(out[0]), "--csv", str(out[1]),
                        "--trials-csv", str(out[2])])
     assert code == 2

@@ -1,0 +1,40 @@
+# The decisive study (issue 25), sensitivity of the algorithms' own parameters: one parameter
+# off its default, everything else config/decisive/paper_2.53.yaml's (the seed included), can
+# and cardinality only, 20 pairs a population: one look at 20 pairs (a fixed-sample v2
+# evaluation, designed as such; docs/RULES_V2.md). The same (population, arrangement, repeat)
+# has the placement and robot seeds of the primary run's trial, whose first 20 pairs of every
+# population are this cell at the default value. Fixed, with its command, before any result
+# of it existed.
+#
+# The parameter, controller.freshness_window:
+# can and cardinality (every relay, and D's choice): a message counts as comparably fresh when it
+# is at most this many T broadcasts (one a tick) older than the freshest the robot knows. Default
+# 10 (1 s): each relay hop lags one tick, and the 2.53 m arena's 3.58 m diagonal is at most 9
+# hops of 0.4 m. 5 (0.5 s) halves it.
+#
+#   python run_experiment.py --until-decided --max-pairs 20 --looks 1 --jobs 2 \
+#       --config config/decisive/sensitivity/freshness_window_5.yaml \
+#       --out runs/decisive_sens_freshness_window_5
+#   python run_experiment.py --resume runs/decisive_sens_freshness_window_5 --jobs 2
+name: decisive_sens_freshness_window_5
+seed: 25
+repeats: 1  # not used: --until-decided runs 20 pairs a population (10 repeats at 3 robots)
+algorithms: [can, cardinality]
+populations: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12]
+placement:
+  mode: lattice
+  max_arrangements: 4
+  arrangements: all
+arena:
+  side_m: 2.53
+medium:
+  ir_range_m: 0.40
+timing:
+  control_period_s: 0.1
+  time_limit_s: 600.0
+controller:
+  freshness_window: 5
+runtime:
+  backend: inprocess
+  verify: 2
+  record: false
