@@ -34,11 +34,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from swarm_nav.analysis.paired import PairedComparison
+from swarm_nav.analysis.paper import PAPER_GAIN  # (b): the paper's 4.8 %
 
 HOLDS, NOT_HOLDS, INCONCLUSIVE, NOT_FEASIBLE = (
     "holds", "does not hold", "inconclusive", "not feasible")
 EQUIVALENCE_MARGIN = 0.10
-PAPER_GAIN = 0.048
 FEASIBLE_SUCCESS = 0.5
 MIN_PAIRS = 10
 BASELINE, CANDIDATE = "can", "cardinality"

@@ -42,6 +42,7 @@ from swarm_nav.analysis.claims import (
     combine,
 )
 from swarm_nav.analysis.paired import compare, make_pairs
+from swarm_nav.analysis.paper import PAPER_GAIN  # (b): the paper's 4.8 %
 from swarm_nav.stats.groupseq import obf_boundaries, t_from_z, z_from_t
 from swarm_nav.stats.intervals import wilson_ci95
 from swarm_nav.stats.survival import Estimate
@@ -50,7 +51,6 @@ NAME = "v2"
 ALPHA_DIRECTIONAL = 0.025  # one-sided, per family of (b) and (c): the 95 % two-sided intervals
 ALPHA_EQUIVALENCE = 0.05  # each one-sided test of (a)'s TOST: 90 % intervals
 EQUIVALENCE_MARGIN = 0.10  # (a): +-10 % of can's time; also (c)'s "much more adversely"
-PAPER_GAIN = 0.048  # (b): the paper's "gain in performance of over 4.8 per cent"
 MIN_PAIRS = 10  # a look with fewer pairs at a unit tests nothing there
 POOL_C = (10, 11, 12)  # (c) pooled over these populations
 POOL = "pooled 10-12"

@@ -18,8 +18,9 @@ import pytest
 import yaml
 from PIL import Image
 
-from swarm_nav.analysis import report
+from swarm_nav.analysis import paper, report
 from swarm_nav.analysis.claims import HOLDS
+from swarm_nav.analysis.sections.settings import setup_link
 from swarm_nav.experiment.config import load_experiment
 from swarm_nav.experiment.sweep import CSV_FIELDS, trial_specs
 
@@ -132,8 +133,8 @@ def test_commands_wall_times_and_differences(written) -> None:
     assert "| 2 of 2 agree |" in runs_section
     assert "| MISMATCH in 1 of 2: can-n04-a00-r01 |" in runs_section
     assert "`arena.side_m`=2.0" in runs_section and "`medium.ir_range_m`=0.3" in runs_section
-    assert report.setup_link(REPO / "docs" / "REPRODUCTION.md") == "REPRODUCTION_SETUP.md"
-    assert f"[docs/REPRODUCTION_SETUP.md]({report.setup_link(out)})" in text
+    assert setup_link(REPO / "docs" / "REPRODUCTION.md") == "REPRODUCTION_SETUP.md"
+    assert f"[docs/REPRODUCTION_SETUP.md]({setup_link(out)})" in text
 
 
 def test_sensitivity_maps_one_per_axis(written) -> None:
@@ -170,8 +171,8 @@ def test_no_comparison_no_claims(tmp_path: Path) -> None:
 
 def test_derived_arena_side() -> None:
     # sqrt(12 pi) = 6.139960; x 0.4 = 2.455984; + 0.074 = 2.529984
-    assert report.derived_arena_side_m() == pytest.approx(2.529984, abs=1e-6)
-    assert report.disc_coverage(6, 2.529984, 0.4, 0.037) == pytest.approx(0.5, abs=1e-6)
+    assert paper.derived_arena_side_m() == pytest.approx(2.529984, abs=1e-6)
+    assert paper.disc_coverage(6, 2.529984, 0.4, 0.037) == pytest.approx(0.5, abs=1e-6)
 
 
 def cells(name: str) -> tuple[object, Counter]:
@@ -182,7 +183,7 @@ def cells(name: str) -> tuple[object, Counter]:
 def test_fig4_config_is_the_papers_protocol() -> None:
     experiment, count = cells("paper_fig4.yaml")
     cfg = experiment.config
-    assert cfg.arena.side_m == round(report.derived_arena_side_m(), 2)
+    assert cfg.arena.side_m == round(paper.derived_arena_side_m(), 2)
     assert cfg.medium.ir_range_m == 0.40 and cfg.placement.mode == "lattice"
     assert cfg.placement.arrangements == "all"
     assert cfg.populations == list(range(3, 13))
@@ -203,7 +204,7 @@ def test_table1_and_smoke_configs() -> None:
 
 
 def test_sensitivity_configs_bracket_the_derived_side() -> None:
-    derived = round(report.derived_arena_side_m(), 2)
+    derived = round(paper.derived_arena_side_m(), 2)
     configs = [load_experiment(p).config for p in sorted((CONFIG / "sensitivity").glob("*.yaml"))]
     sides = sorted(c.arena.side_m for c in configs if c.medium.ir_range_m == 0.40)
     assert len(sides) >= 5 and sides[0] < derived < sides[-1] and derived in sides

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from swarm_nav.analysis.report import ablation_section
+from swarm_nav.analysis.sections.ablation import ablation_section
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -8,6 +8,8 @@ import csv
 from test_report import OVERRIDES, study_times, write_run
 
 from swarm_nav.analysis import report
+from swarm_nav.analysis.run import load
+from swarm_nav.analysis.sections.crowding import crowding_table
 from swarm_nav.experiment.sweep import CSV_FIELDS
 
 
@@ -34,8 +36,8 @@ def test_crowding_rates_per_minute_and_mean_shares(tmp_path) -> None:
     times = study_times()
     run_dir = write_run(tmp_path / "run", OVERRIDES, times)
     add_crowding(run_dir, {"can": CAN, "cardinality": CARD})
-    run = report.load(run_dir)
-    table = report.crowding_table(run.rows)
+    run = load(run_dir)
+    table = crowding_table(run.rows)
     lines = {tuple(cell.strip() for cell in line.strip("|").split("|")[:2]): line
              for line in table.splitlines()[2:]}
     minutes = sum(r["sim_duration_s"] for r in run.rows
@@ -55,7 +57,7 @@ def test_crowding_rates_per_minute_and_mean_shares(tmp_path) -> None:
 
 def test_no_crowding_columns_no_section(tmp_path) -> None:
     run_dir = write_run(tmp_path / "old", OVERRIDES, study_times())
-    run = report.load(run_dir)
-    assert report.crowding_table(run.rows) == ""
+    run = load(run_dir)
+    assert crowding_table(run.rows) == ""
     assert "## Crowding" not in report.write_report(
         [run_dir], tmp_path / "report.md")["report"].read_text()

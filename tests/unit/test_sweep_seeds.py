@@ -8,7 +8,7 @@ What is promised:
 - a cell's seed and placement depend on the setting and the base seed, not on the rest of the
   run: the report pools runs that "simulate the same setting with the same seed (the same trial
   has the same robot seed and placement in both)" (docs/tools.md, analysis/beyond.py), the
-  setting leaving out the run's size and algorithms (report.Run.setting), so adding an
+  setting leaving out the run's size and algorithms (analysis/run.py Run.setting), so adding an
   algorithm, a population, a repeat or choosing fewer arrangements must leave the other cells
   alone; the controller's parameters too (bench/can_ablation.py, docs/algorithms.md: "the same
   seeds for every setting");
