@@ -2,7 +2,7 @@
 
 nodes/world_node.py declares one ROS parameter per field (nodes/ros_params.py) and checks them
 with `check_run_params`; the orchestrator sets them from the config's `runtime` section
-(experiment/trial.py write_params_file), whose fields of the same name have the same defaults,
+(experiment/processes.py write_params_file), whose fields of the same name have the same defaults,
 choices and bounds (tests/unit/test_lockstep.py holds the two together). Field metadata as in
 params.py: `doc`, `choices`, `ge`, `gt`, `le`.
 """

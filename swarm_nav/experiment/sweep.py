@@ -37,7 +37,8 @@ from tqdm import tqdm
 from swarm_nav.core import crowding
 from swarm_nav.experiment.config import Experiment
 from swarm_nav.experiment.placement import place
-from swarm_nav.experiment.trial import LIVE, RuntimeOptions, TrialSpec
+from swarm_nav.experiment.processes import LIVE
+from swarm_nav.experiment.trial import RuntimeOptions, TrialSpec
 from swarm_nav.stats.summary import format_table, summarize
 
 CSV_FIELDS = (
@@ -169,7 +170,7 @@ def run_one(spec: TrialSpec, trial_dir: Path, options: RuntimeOptions,
     if options.backend == "inprocess":
         from swarm_nav.experiment.inprocess import run_trial_inprocess as runner
     else:
-        from swarm_nav.experiment.trial import run_trial_processes as runner
+        from swarm_nav.experiment.processes import run_trial_processes as runner
     result = runner(spec, trial_dir, options, stop)
     if deaths:
         result["worker_deaths"] = deaths

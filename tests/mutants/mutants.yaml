@@ -182,7 +182,7 @@
 
 - id: experiment-robots-other-seed
   why: the orchestrator gives the robot nodes another seed than the trial's
-  file: swarm_nav/experiment/trial.py
+  file: swarm_nav/experiment/processes.py
   original: "\"/**/robot\": {\"ros__parameters\": {\n            \"seed\": spec.seed,"
   mutated: "\"/**/robot\": {\"ros__parameters\": {\n            \"seed\": spec.seed + 1,"
   tests: [tests/system/test_orchestrator.py::test_default_config_end_to_end]

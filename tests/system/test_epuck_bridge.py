@@ -23,7 +23,8 @@ from swarm_nav_msgs.msg import IrReception, IrReceptionArray, NavMessage, Sensor
 
 from swarm_nav.core.params import ControllerParams, TimingParams, WorldParams
 from swarm_nav.core.roster import roster_from_dicts
-from swarm_nav.experiment.trial import RuntimeOptions, TrialSpec, run_trial_processes
+from swarm_nav.experiment.processes import run_trial_processes
+from swarm_nav.experiment.trial import RuntimeOptions, TrialSpec
 
 # T and D 0.36 m apart (within IR range: D homes in on T's range and bearing) and four foragers
 # out of the way; D needs a few seconds of wall time to touch T, realtime as on hardware.

@@ -25,7 +25,8 @@ from swarm_nav.core.roster import roster_from_dicts
 from swarm_nav.experiment import supervisor
 from swarm_nav.experiment.domains import isolated_ros_env, write_network_profile
 from swarm_nav.experiment.inprocess import run_trial
-from swarm_nav.experiment.trial import RuntimeOptions, TrialSpec, write_params_file
+from swarm_nav.experiment.processes import write_params_file
+from swarm_nav.experiment.trial import RuntimeOptions, TrialSpec
 
 TAG = f"{os.getpid() % 100000}"
 WORLD_NS, ROBOTS_NS = f"swn-world-{TAG}", f"swn-robots-{TAG}"

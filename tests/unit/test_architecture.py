@@ -37,6 +37,12 @@ IMPORTABLE_FROM_ANYWHERE = frozenset({"resources"})
 EXTRA_EDGES: dict[str, frozenset[str]] = {
     "swarm_nav.experiment.launcher": frozenset({"swarm_nav.nodes.robot_node"}),
 }
+# The process backend (the trial's node processes, their supervision, launcher and ROS domains):
+# the backend-neutral trial (spec, options, trial.json) and the in-process backend reach none
+# of it, import after import, so an in-process trial loads no process machinery.
+PROCESS_BACKEND = frozenset({"swarm_nav.experiment.processes", "swarm_nav.experiment.supervisor",
+                             "swarm_nav.experiment.launcher", "swarm_nav.experiment.domains"})
+BACKEND_NEUTRAL = ("swarm_nav.experiment.trial", "swarm_nav.experiment.inprocess")
 # The layers whose modules import no rclpy and no ROS message package themselves. Only nodes/
 # and tools/ talk to the middleware.
 PURE = frozenset(ALLOWED) - {"nodes", "tools"}
@@ -163,6 +169,24 @@ def test_no_import_cycles() -> None:
     assert not cycles(import_graph())
 
 
+def reached(graph: dict[str, set[str]], start: str) -> set[str]:
+    """Every module `start` imports, directly or through others."""
+    seen: set[str] = set()
+    todo = [start]
+    while todo:
+        for w in graph.get(todo.pop(), ()):
+            if w not in seen:
+                seen.add(w)
+                todo.append(w)
+    return seen
+
+
+@pytest.mark.parametrize("module", BACKEND_NEUTRAL)
+def test_the_in_process_side_reaches_no_process_backend(module: str) -> None:
+    assert set(MODULES) >= PROCESS_BACKEND, PROCESS_BACKEND - set(MODULES)
+    assert not reached(import_graph(), module) & PROCESS_BACKEND
+
+
 def test_only_one_world_module_imports_pymunk() -> None:
     users = sorted(m for m, p in MODULES.items()
                    if any(t.split(".")[0] == "pymunk" for t in imported_modules(p)))
@@ -206,6 +230,11 @@ def test_the_layer_check_flags_what_it_must(as_if: str, source: str, expected: b
 def test_the_cycle_finder_finds_cycles() -> None:
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
     assert cycles({"a": {"b"}, "b": set(), "c": {"b"}}) == []
+
+
+def test_reached_follows_imports_through_other_modules() -> None:
+    assert reached({"a": {"b"}, "b": {"c"}, "c": set(), "d": {"a"}}, "a") == {"b", "c"}
+    assert reached({"a": {"b"}, "b": {"a"}}, "a") == {"a", "b"}
 
 
 def test_the_walker_sees_function_level_and_relative_imports() -> None:

@@ -12,7 +12,8 @@ from swarm_nav.core.params import ControllerParams, WorldParams
 from swarm_nav.core.roster import roster_from_dicts
 from swarm_nav.experiment.config import ConfigError, load_experiment
 from swarm_nav.experiment.domains import isolated_ros_env, write_network_profile
-from swarm_nav.experiment.trial import RuntimeOptions, TrialSpec, write_params_file
+from swarm_nav.experiment.processes import write_params_file
+from swarm_nav.experiment.trial import RuntimeOptions, TrialSpec
 
 BAD = [
     (["runtime.emulate=epuck_ros2"], "runtime.emulate", "realtime"),

@@ -6,8 +6,8 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 from swarm_nav.experiment.config import load_experiment
+from swarm_nav.experiment.processes import LIVE
 from swarm_nav.experiment.sweep import Pool, run_sweep
-from swarm_nav.experiment.trial import LIVE
 
 
 def test_progress_line_names_the_live_trial(tmp_path, capsys) -> None:
