@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import sys
 import tempfile
 import time
 from collections.abc import Iterator
@@ -27,6 +28,7 @@ import yaml
 
 from swarm_nav.record.reader import BagInfo, BagReader, RecoveryReport, bag_info, recover
 from swarm_nav.record.writer import METADATA_FILE
+from swarm_nav.tools import PROG
 from swarm_nav.tools.ros_env import ToolError
 
 LABEL_WIDTH = 19  # rosbag2: the longest label plus one space
@@ -132,6 +134,16 @@ def describe(bag: str | os.PathLike[str]) -> str:
 
 
 # -- torn bags ----------------------------------------------------------------------------------
+
+def say_if_torn(bag: str | os.PathLike[str]) -> bool:
+    """True for a bag whose recorder did not finish, told on stderr (only part of it is
+    there): render and metrics then read its readable records."""
+    if bag_info(bag).complete:
+        return False
+    print(f"{PROG}: {bag} was not closed (recorder killed?): using its readable records; "
+          f"`{PROG} bag recover` repairs it", file=sys.stderr)
+    return True
+
 
 def _copy_bag(bag: Path, destination: Path) -> Path:
     """Copy the bag's .mcap file(s) (and metadata.yaml) into `destination`; returns it."""
