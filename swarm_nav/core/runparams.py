@@ -2,9 +2,10 @@
 
 nodes/world_node.py declares one ROS parameter per field (nodes/ros_params.py) and checks them
 with `check_run_params`; the orchestrator sets them from the config's `runtime` section
-(experiment/processes.py write_params_file), whose fields of the same name have the same defaults,
-choices and bounds (tests/unit/test_lockstep.py holds the two together). Field metadata as in
-params.py: `doc`, `choices`, `ge`, `gt`, `le`.
+(experiment/processes.py write_params_file). The config's fields of the same name
+(experiment/config.py RuntimeConfig: mode, realtime_rate, unresponsive_timeout_s,
+startup_timeout_s, emulate) take their defaults, choices and bounds from here. Field metadata
+as in params.py: `doc`, `choices`, `ge`, `gt`, `le`.
 """
 
 from __future__ import annotations
@@ -30,21 +31,21 @@ class WorldRunParams:
     realtime_rate: float = _p(
         0.0, "sim seconds per wall second to pace the ticks to; 0: lockstep as fast as the "
              "barrier allows, realtime mode at 1. Pacing only delays a tick, so a paced lockstep "
-             "trial gives the same trajectory", ge=0.0)
+             "trial gives the same trajectory", ge=0)
     unresponsive_timeout_s: float = _p(
         5.0, "wall-clock seconds a robot may miss the tick barrier before it is declared "
-             "unresponsive", gt=0.0)
+             "unresponsive", gt=0)
     resend_period_s: float = _p(
         1.0, "wall-clock seconds after which a robot that has not answered gets its frame again",
-        gt=0.0)
+        gt=0)
     startup_timeout_s: float = _p(
         60.0, "wall-clock seconds to wait for every robot (and the recorder) before tick 0",
-        gt=0.0)
+        gt=0)
     expect_recorder: bool = _p(
         False, "wait until a recorder subscribes to every topic before tick 0")
     markers_rate_hz: float = _p(
         5.0, "publish /world/markers at most this often in wall time (0: never); viewers want a "
-             "few Hz whatever the sim speed, and a MarkerArray costs about 2 ms to build", ge=0.0)
+             "few Hz whatever the sim speed, and a MarkerArray costs about 2 ms to build", ge=0)
     uncounted_subscriber: str = _p(
         "", "name of a node whose subscriptions do not count at start-up (the live Foxglove "
             "bridge subscribes to everything: it must neither stand in for a robot or the "
@@ -55,7 +56,7 @@ class WorldRunParams:
     avoid_distance_m: float = _p(
         ControllerParams().avoid_distance_m,
         "the robots' controller.avoid_distance_m, for the crowding measure of obstacle-"
-        "avoidance starts only (world/crowding.py); changes no trajectory", ge=0.0)
+        "avoidance starts only (world/crowding.py); changes no trajectory", ge=0)
     emulate: str = _p(
         "none", "none: SensorFrames in, TwistStamped out; epuck_ros2: play every robot's e-puck2 "
                 "driver and range-and-bearing board instead, for epuck_bridge (realtime only)",

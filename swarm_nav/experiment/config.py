@@ -3,7 +3,9 @@
 The physics, medium and controller sections are generated from the parameter dataclasses of
 swarm_nav/core/params.py (field names, types, defaults and the `ge`/`gt`/`le`/`lt`/`choices`
 bounds in their metadata), so a parameter added there is configurable here with no second list
-to keep in step. Every error becomes one line naming the key path and what is allowed.
+to keep in step; the runtime keys the world node takes as its run parameters have the default,
+choices and bounds of core/runparams.py WorldRunParams the same way. Every error becomes one
+line naming the key path and what is allowed.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
 
 from swarm_nav.core import params as core_params
+from swarm_nav.core.runparams import WorldRunParams
 from swarm_nav.experiment.composition import AUTO, MAX_ROBOT_PROCESSES, process_count
 from swarm_nav.experiment.placement import PlacementError, PlacementSpec, count_arrangements, place
 from swarm_nav.resources import config_file
@@ -69,6 +72,17 @@ def _float_ok(value: Any) -> Any:
     return float(value) if isinstance(value, int) and not isinstance(value, bool) else value
 
 
+def _choices(meta: Mapping[str, Any]) -> Any:
+    """The Literal type of a dataclass field's `choices`."""
+    return Literal[tuple(meta["choices"])]
+
+
+def _bounds(meta: Mapping[str, Any]) -> dict[str, Any]:
+    """pydantic's constraints from a dataclass field's metadata."""
+    return {k: meta[k] for k in ("ge", "gt", "le", "lt", "min_length", "max_length")
+            if k in meta}
+
+
 @functools.cache
 def model_for(cls: type) -> type[BaseModel]:
     """A strict pydantic model mirroring a params dataclass (nested dataclasses included)."""
@@ -84,9 +98,8 @@ def model_for(cls: type) -> type[BaseModel]:
             fields[f.name] = (sub, Field(default_factory=sub))
             continue
         if "choices" in meta:
-            hint = Literal[tuple(meta["choices"])]
-        bounds = {k: meta[k] for k in ("ge", "gt", "le", "lt", "min_length", "max_length")
-                  if k in meta}
+            hint = _choices(meta)
+        bounds = _bounds(meta)
         if typing.get_origin(hint) is tuple:
             hint = list[float]
             default = list(default)
@@ -130,6 +143,22 @@ class PlacementConfig(BaseModel):
         classmethod(lambda cls, v: _float_ok(v)))
 
 
+# The runtime keys the orchestrator hands to the world node (experiment/processes.py
+# write_params_file): their default, choices and bounds are its WorldRunParams' (the node checks
+# them with the same rules, core/runparams.py check_run_params); the description is the config's.
+_RUN_PARAMS = {f.name: f for f in dataclasses.fields(WorldRunParams)}
+
+
+def _run_param(name: str, description: str) -> Any:
+    """The Field of runtime.<name>: WorldRunParams.<name>'s default and bounds."""
+    f = _RUN_PARAMS[name]
+    return Field(f.default, description=description, **_bounds(f.metadata))
+
+
+RunMode = _choices(_RUN_PARAMS["mode"].metadata)
+RunEmulate = _choices(_RUN_PARAMS["emulate"].metadata)
+
+
 class RuntimeConfig(BaseModel):
     model_config = STRICT
     backend: Literal["processes", "inprocess"] = Field(
@@ -142,13 +171,13 @@ class RuntimeConfig(BaseModel):
                                        "from the seed) again on the other backend and check "
                                        "that outcome, ticks, time to target and every world "
                                        "state agree")
-    mode: Literal["lockstep", "realtime"] = Field(
-        "lockstep", description="deterministic tick barrier, or paced by the wall clock")
-    unresponsive_timeout_s: float = Field(
-        5.0, gt=0, description="wall seconds a robot may miss the barrier before it is "
-                               "declared unresponsive")
-    startup_timeout_s: float = Field(60.0, gt=0, description="wall seconds to wait for every "
-                                                             "node before tick 0")
+    mode: RunMode = _run_param(
+        "mode", "deterministic tick barrier, or paced by the wall clock")
+    unresponsive_timeout_s: float = _run_param(
+        "unresponsive_timeout_s", "wall seconds a robot may miss the barrier before it is "
+                                  "declared unresponsive")
+    startup_timeout_s: float = _run_param(
+        "startup_timeout_s", "wall seconds to wait for every node before tick 0")
     trial_wall_timeout_s: float = Field(900.0, gt=0, description="wall seconds after which a "
                                                                  "trial is aborted")
     shutdown_timeout_s: float = Field(10.0, gt=0, description="wall seconds a node gets to "
@@ -168,13 +197,13 @@ class RuntimeConfig(BaseModel):
         True, description="run robots and the recorder as SCHED_BATCH, so that a robot woken by "
                           "its frame does not preempt the world, the lockstep's critical path "
                           "(a faster tick; no privilege needed)")
-    realtime_rate: float = Field(
-        0.0, ge=0, description="pace the trial at this many sim seconds per wall second "
-                               "(run_experiment.py --rate); 0: lockstep runs as fast as the tick "
-                               "barrier allows (a trial served live: at 1), realtime mode at 1. "
-                               "Pacing only delays ticks: a paced lockstep trial gives the same "
-                               "trajectory. runtime.backend processes only: an in-process trial "
-                               "has no ROS graph to watch")
+    realtime_rate: float = _run_param(
+        "realtime_rate", "pace the trial at this many sim seconds per wall second "
+                         "(run_experiment.py --rate); 0: lockstep runs as fast as the tick "
+                         "barrier allows (a trial served live: at 1), realtime mode at 1. "
+                         "Pacing only delays ticks: a paced lockstep trial gives the same "
+                         "trajectory. runtime.backend processes only: an in-process trial "
+                         "has no ROS graph to watch")
     live_port: int = Field(
         0, ge=0, le=65535, description="serve the running trial to Foxglove on "
                                        "ws://127.0.0.1:<port> (run_experiment.py --live); 0: "
@@ -184,10 +213,10 @@ class RuntimeConfig(BaseModel):
                            "real e-pucks (robots, their epuck_bridge and the recorder only; the "
                            "trial ends at trial_wall_timeout_s or Ctrl-C, unjudged; needs mode "
                            "realtime; docs/hardware.md)")
-    emulate: Literal["none", "epuck_ros2"] = Field(
-        "none", description="epuck_ros2: the world plays every robot's e-puck2 driver and "
-                            "range-and-bearing board, and each robot runs behind an "
-                            "epuck_bridge, as on hardware (needs mode realtime)")
+    emulate: RunEmulate = _run_param(
+        "emulate", "epuck_ros2: the world plays every robot's e-puck2 driver and "
+                   "range-and-bearing board, and each robot runs behind an "
+                   "epuck_bridge, as on hardware (needs mode realtime)")
     discovery: Literal["localhost", "network"] = Field(
         "localhost", description="DDS discovery: this host only, or across hosts (UDP; a Fast "
                                  "DDS profile is written into the trial directory)")
