@@ -375,6 +375,8 @@ class Experiment:
         controller.algorithm is left out: `algorithms` decides it per trial."""
         data = self.config.model_dump(mode="json")
         data["controller"].pop("algorithm", None)
+        if not data["arena"]["map"]:  # no map: the resolved config of before maps existed
+            del data["arena"]["map"]
         return data
 
     @property
@@ -456,6 +458,7 @@ def load_experiment(path: Path | None = None, overrides: Sequence[str] = (),
             more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
             raise _error(source, (_loc(errors[0]["loc"]),),
                          f"{_describe(errors[0])}{more}") from None
+        config = _resolve_map(config, source)
         experiment = Experiment(config, str(source))
         _check_feasible(experiment, source)
     except ConfigError as exc:
@@ -465,6 +468,23 @@ def load_experiment(path: Path | None = None, overrides: Sequence[str] = (),
         raise ConfigError(f"{' with '.join(named)}: {exc.detail}", exc.keys,
                           exc.detail) from None
     return experiment
+
+
+def _resolve_map(config: ExperimentConfig, source: Path) -> ExperimentConfig:
+    """arena.map made absolute (a relative path is relative to the config file) and checked
+    to load: a bad map is a ConfigError naming arena.map and the problem."""
+    if not config.arena.map:
+        return config
+    path = Path(config.arena.map).expanduser()
+    if not path.is_absolute():
+        path = source.resolve().parent / path
+    from swarm_nav.world.rosmap import MapError, load_map
+    try:
+        load_map(path)
+    except MapError as exc:
+        raise _error(source, ("arena.map",), f"arena.map: {exc}") from None
+    arena = config.arena.model_copy(update={"map": str(path.resolve())})
+    return config.model_copy(update={"arena": arena})
 
 
 def _check_composition(cfg: ExperimentConfig, source: Path) -> None:

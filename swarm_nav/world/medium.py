@@ -26,6 +26,7 @@ from swarm_nav.core.streams import WorldStreams
 from swarm_nav.core.types import Link, NavPayload, Reception
 from swarm_nav.world import irrb
 from swarm_nav.world.geometry import Geometry
+from swarm_nav.world.obstacles import Obstacles
 
 _TWO_PI = 2.0 * math.pi
 
@@ -86,7 +87,11 @@ EMPTY_DELIVERY = Delivery({})
 class IrMedium:
     """Range-and-bearing broadcast between equal discs of `radius_m` (the occluders)."""
 
-    def __init__(self, params: MediumParams, radius_m: float) -> None:
+    def __init__(self, params: MediumParams, radius_m: float,
+                 obstacles: Obstacles | None = None) -> None:
+        """obstacles: a map's boxes (world/obstacles.py); a box cutting the line between two
+        centres blocks the link whatever `occlusion` says (that is about robots' bodies)."""
+        self._obstacles = obstacles if obstacles else None
         if not 0.0 <= params.packet_loss <= 1.0:
             raise ValueError(f"packet_loss must be in [0, 1], got {params.packet_loss}")
         if params.max_receptions_per_tick < 0:
@@ -149,6 +154,11 @@ class IrMedium:
             seg, seg2 = pairs.offsets[keep], pairs.dist2[keep]
         if recv.size == 0:
             return EMPTY_DELIVERY
+        if self._obstacles is not None:
+            keep = ~self._obstacles.blocks(geometry.positions[recv], geometry.positions[send])
+            recv, send, seg, seg2 = recv[keep], send[keep], seg[keep], seg2[keep]
+            if recv.size == 0:
+                return EMPTY_DELIVERY
         if params.occlusion and n > 2:
             keep = ~self._occluded(geometry, recv, send, seg, seg2)
             recv, send, seg, seg2 = recv[keep], send[keep], seg[keep], seg2[keep]

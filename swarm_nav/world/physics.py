@@ -103,7 +103,10 @@ class ArenaPhysics:
         timing: TimingParams,
         poses: np.ndarray,
         fixed: Sequence[bool],
+        obstacles: np.ndarray | None = None,
     ) -> None:
+        """obstacles: (B, 4) x0, y0, x1, y1 of static boxes inside the walls (a map's occupied
+        cells, world/rosmap.py); none by default."""
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
         if len(fixed) != len(poses):
             raise ValueError("fixed must have one flag per pose")
@@ -118,6 +121,9 @@ class ArenaPhysics:
         self._space.collision_bias = _COLLISION_BIAS
         self._space.iterations = _SOLVER_ITERATIONS
         self._add_walls(arena, robot.friction)
+        if obstacles is not None:
+            self._add_boxes(np.asarray(obstacles, dtype=np.float64).reshape(-1, 4),
+                            robot.friction)
 
         moment = pymunk.moment_for_circle(robot.mass_kg, 0.0, robot.radius_m)
         # What Space.step would assert on its first call, which the direct calls bypass.
@@ -225,6 +231,14 @@ class ArenaPhysics:
             wall.friction = friction
             wall.elasticity = 0.0
             self._space.add(wall)
+
+    def _add_boxes(self, boxes: np.ndarray, friction: float) -> None:
+        static = self._space.static_body
+        for x0, y0, x1, y1 in boxes.tolist():
+            box = pymunk.Poly(static, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+            box.friction = friction
+            box.elasticity = 0.0
+            self._space.add(box)
 
     @property
     def count(self) -> int:

@@ -12,12 +12,16 @@ import numpy as np
 
 from swarm_nav.core.params import ProximityParams
 from swarm_nav.world.geometry import Geometry
+from swarm_nav.world.obstacles import Obstacles
 
 
 class ProximitySensors:
     """Ray caster for a square arena centred at the origin and equal discs of `radius_m`."""
 
-    def __init__(self, params: ProximityParams, arena_side_m: float, radius_m: float) -> None:
+    def __init__(self, params: ProximityParams, arena_side_m: float, radius_m: float,
+                 obstacles: Obstacles | None = None) -> None:
+        """obstacles: a map's boxes (world/obstacles.py), seen like walls; none by default."""
+        self._obstacles = obstacles if obstacles else None
         self._range = float(params.range_m)
         self._noise_std = float(params.noise_std_m)
         self._half = 0.5 * float(arena_side_m)
@@ -62,6 +66,10 @@ class ProximitySensors:
         first is below the second). All (N, K)."""
         directions = geometry.headings[:, None] * self._sensor_dirs
         wall = self._walls(geometry.positions, directions)
+        if self._obstacles is not None:  # a map's obstacles count as walls
+            origins = geometry.positions[:, None] + self._radius * directions
+            np.minimum(wall, self._obstacles.nearest_along_rays(
+                geometry.positions, origins, directions, self._range + self._radius), out=wall)
         reading = wall.copy()
         if geometry.count > 1:
             self._discs(geometry, directions, reading)

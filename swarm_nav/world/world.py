@@ -35,6 +35,7 @@ from swarm_nav.world.crowding import CrowdingMeter
 from swarm_nav.world.geometry import Geometry
 from swarm_nav.world.kinematics import clamp_twist_float
 from swarm_nav.world.medium import EMPTY_DELIVERY, Delivery, IrMedium, wrap_angle
+from swarm_nav.world.obstacles import Obstacles
 from swarm_nav.world.physics import ArenaPhysics
 from swarm_nav.world.proximity import ProximitySensors
 from swarm_nav.world.referee import Referee
@@ -98,6 +99,27 @@ def validate_roster(params: WorldParams, roster: Sequence[RobotSpec]) -> None:
         )
 
 
+def map_obstacles(params: WorldParams) -> Obstacles:
+    """The obstacles of params.arena.map (none without one); rosmap.MapError if unusable."""
+    if not params.arena.map:
+        return Obstacles(np.zeros((0, 4)))
+    from swarm_nav.world.rosmap import load_map
+    return Obstacles(load_map(params.arena.map).boxes())
+
+
+def validate_clear_of(obstacles: Obstacles, roster: Sequence[RobotSpec], radius_m: float) -> None:
+    """Raise ValueError naming the first robot whose disc overlaps an obstacle."""
+    if not obstacles or not roster:
+        return
+    xy = np.array([s.pose.x_m + 1j * s.pose.y_m for s in roster])
+    gap = obstacles.distance_to(xy).min(axis=1)
+    bad = np.flatnonzero(gap < radius_m - _PLACEMENT_SLACK_M)
+    if bad.size:
+        spec = roster[int(bad[0])]
+        raise ValueError(f"robot {spec.robot_id} at ({spec.pose.x_m:.3f}, {spec.pose.y_m:.3f}) "
+                         f"overlaps an obstacle of the map")
+
+
 class World:
     """One trial's arena: physics, proximity, IR medium and referee behind a tick API."""
 
@@ -109,6 +131,8 @@ class World:
         choice only changes the cost. avoid_distance_m: the controllers' avoidance threshold,
         for the crowding measures only (crowding.py); it changes no trajectory."""
         validate_roster(params, roster)
+        obstacles = map_obstacles(params)
+        validate_clear_of(obstacles, roster, params.robot.radius_m)
         self._params = params
         specs = tuple(
             sorted(
@@ -127,12 +151,13 @@ class World:
         self._period = params.timing.control_period_s
         poses = np.array([(s.pose.x_m, s.pose.y_m, s.pose.theta_rad) for s in specs])
         self._physics = ArenaPhysics(
-            params.arena, params.robot, params.timing, poses, self._is_target.tolist()
+            params.arena, params.robot, params.timing, poses, self._is_target.tolist(),
+            obstacles.boxes if obstacles else None,
         )
         self._proximity = ProximitySensors(
-            params.proximity, params.arena.side_m, params.robot.radius_m
+            params.proximity, params.arena.side_m, params.robot.radius_m, obstacles
         )
-        self._medium = IrMedium(params.medium, params.robot.radius_m)
+        self._medium = IrMedium(params.medium, params.robot.radius_m, obstacles)
         self._crowding = CrowdingMeter(
             self._proximity, params.proximity.angles_deg, params.robot.radius_m,
             avoid_distance_m, self._is_target.tolist(), d_index, t_index)
