@@ -26,6 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 from swarm_nav.core import params as core_params
 from swarm_nav.core.runparams import WorldRunParams
 from swarm_nav.experiment.composition import AUTO, MAX_ROBOT_PROCESSES, process_count
+from swarm_nav.experiment.freespace import FreeSpace, free_space
 from swarm_nav.experiment.placement import PlacementError, PlacementSpec, count_arrangements, place
 from swarm_nav.resources import config_file
 from swarm_nav.world import irrb
@@ -138,6 +139,18 @@ class PlacementConfig(BaseModel):
     seed: int = Field(0, ge=0, description="seed of random placements and initial headings")
     arrangements: Literal["all"] | list[int] = Field(
         "all", description="which arrangement indices to run")
+    t_pose: list[float] | None = Field(
+        None, min_length=3, max_length=3,
+        description="with arena.map: T's pose [x, y, heading] (m, m, rad) instead of the "
+                    "farthest free corner")
+    d_pose: list[float] | None = Field(
+        None, min_length=2, max_length=2,
+        description="with arena.map: D's position [x, y] (m; its heading stays random)")
+
+    @field_validator("t_pose", "d_pose", mode="before")
+    @classmethod
+    def _pose_floats(cls, value: Any) -> Any:
+        return [_float_ok(v) for v in value] if isinstance(value, list) else value
 
     coerce_floats = field_validator("corner_margin_m", "wall_margin_m", mode="before")(
         classmethod(lambda cls, v: _float_ok(v)))
@@ -377,6 +390,9 @@ class Experiment:
         data["controller"].pop("algorithm", None)
         if not data["arena"]["map"]:  # no map: the resolved config of before maps existed
             del data["arena"]["map"]
+        for key in ("t_pose", "d_pose"):
+            if data["placement"][key] is None:
+                del data["placement"][key]
         return data
 
     @property
@@ -396,10 +412,16 @@ class Experiment:
     def placement_spec(self) -> PlacementSpec:
         p = self.config.placement
         return PlacementSpec(p.mode, p.corner_margin_m, p.wall_margin_m, p.max_arrangements,
-                             p.seed)
+                             p.seed, None if p.t_pose is None else tuple(p.t_pose),
+                             None if p.d_pose is None else tuple(p.d_pose))
+
+    def free_space(self) -> FreeSpace | None:
+        """Where robots may be placed: the free space of arena.map, None without a map."""
+        return free_space(self.config.arena.map) if self.config.arena.map else None
 
     def arrangements(self, population: int) -> list[int]:
-        total = count_arrangements(self.placement_spec(), self.config.arena.side_m, population)
+        total = count_arrangements(self.placement_spec(), self.config.arena.side_m, population,
+                                   self.free_space())
         chosen = self.config.placement.arrangements
         return list(range(total)) if chosen == "all" else [a for a in chosen if a < total]
 
@@ -480,9 +502,15 @@ def _resolve_map(config: ExperimentConfig, source: Path) -> ExperimentConfig:
         path = source.resolve().parent / path
     from swarm_nav.world.rosmap import MapError, load_map
     try:
-        load_map(path)
+        occupancy = load_map(path)
     except MapError as exc:
         raise _error(source, ("arena.map",), f"arena.map: {exc}") from None
+    half = 0.5 * config.arena.side_m + 1e-9
+    x0, y0, x1, y1 = occupancy.extent
+    if min(x0, y0) < -half or max(x1, y1) > half:
+        raise _error(source, ("arena.map", "arena.side_m"),
+                     f"arena.map: the map spans x {x0:g}..{x1:g}, y {y0:g}..{y1:g} m, beyond "
+                     f"the arena's walls at +-{half:g} m (arena.side_m {config.arena.side_m})")
     arena = config.arena.model_copy(update={"map": str(path.resolve())})
     return config.model_copy(update={"arena": arena})
 
@@ -561,8 +589,17 @@ def _check_feasible(experiment: Experiment, source: Path) -> None:
         raise _error(source, ("arena.side_m", "robot.radius_m"),
                      f"arena.side_m: {cfg.arena.side_m} is too small for e-pucks")
     chosen = cfg.placement.arrangements
+    free = experiment.free_space()
+    if free is None and (cfg.placement.t_pose is not None or cfg.placement.d_pose is not None):
+        raise _error(source, ("placement.t_pose", "placement.d_pose", "arena.map"),
+                     "placement.t_pose, placement.d_pose: named poses need an arena.map")
     for population in cfg.populations:
-        available = count_arrangements(experiment.placement_spec(), cfg.arena.side_m, population)
+        try:
+            available = count_arrangements(experiment.placement_spec(), cfg.arena.side_m,
+                                           population, free)
+        except PlacementError as exc:
+            raise _error(source, ("arena.map", "placement", "populations"),
+                         f"arena.map: population {population}: {exc}") from None
         if chosen != "all":
             bad = [a for a in chosen if not 0 <= a < available]
             if bad:
@@ -572,7 +609,7 @@ def _check_feasible(experiment: Experiment, source: Path) -> None:
         for arrangement in experiment.arrangements(population):
             try:
                 place(experiment.placement_spec(), cfg.arena.side_m, radius, population,
-                      arrangement)
+                      arrangement, free)
             except PlacementError as exc:
                 raise _error(source, ("populations", "arena", "placement", "robot"),
                              f"populations: {population}: {exc}") from None

@@ -12,6 +12,12 @@ uniformly over it. "Uniformly" is made concrete in two ways:
 - `random`: F-robots at independent uniform positions (rejection sampling keeps them clear of
   each other and of the walls), one arrangement per index, reproducible from the seed.
 
+With a map (arena.map, experiment/freespace.py) every robot sits on free cells: D and T at the
+corners as above when both are free, else at the farthest-apart pair of free positions (or at
+the poses the config names: `t_pose`, `d_pose`); the lattice keeps only its free sites and
+grows until there are enough, the random draws are rejected off free space too. A map whose free
+space is the whole arena gives the placements without it, bit for bit.
+
 Headings (D's too) are uniform random, drawn from the placement seed, so an arrangement is the same
 for every algorithm (common random numbers make the comparison sharper).
 """
@@ -25,6 +31,7 @@ import numpy as np
 
 from swarm_nav.core.seeding import placement_rng
 from swarm_nav.core.types import Pose2D, RobotSpec, Role
+from swarm_nav.experiment.freespace import FreeSpace
 
 T_ID, D_ID = 0, 1  # F-robots are 2 .. population-1
 
@@ -36,6 +43,8 @@ class PlacementSpec:
     wall_margin_m: float = 0.06  # F centres at least this far from the walls
     max_arrangements: int = 4
     seed: int = 0
+    t_pose: tuple[float, float, float] | None = None  # named T pose (x, y, heading), maps only
+    d_pose: tuple[float, float] | None = None  # named D position (its heading stays random)
 
 
 class PlacementError(ValueError):
@@ -69,11 +78,76 @@ def lattice_sites(side_m: float, population: int) -> list[tuple[float, float]]:
     return sites
 
 
-def count_arrangements(spec: PlacementSpec, side_m: float, population: int) -> int:
+def count_arrangements(spec: PlacementSpec, side_m: float, population: int,
+                       free: FreeSpace | None = None) -> int:
     if spec.mode == "random":
         return spec.max_arrangements
-    n_sites = len(lattice_sites(side_m, population))
+    if free is None:
+        n_sites = len(lattice_sites(side_m, population))
+    else:
+        t_pose, d_pose = _map_corners(spec, side_m, free, 0.0)
+        n_sites = len(free_lattice_sites(spec, side_m, population, free, t_pose, d_pose))
     return min(math.comb(n_sites, population - 2), spec.max_arrangements)
+
+
+def _map_corners(spec: PlacementSpec, side_m: float, free: FreeSpace,
+                 d_heading: float) -> tuple[Pose2D, Pose2D]:
+    """(T, D) in a map: the named poses, else the corners when both are free, else the
+    farthest-apart pair of free positions."""
+    t_pose, d_pose = corner_poses(side_m, spec.corner_margin_m, d_heading)
+    margin = spec.wall_margin_m
+    if spec.t_pose is not None:
+        t_pose = Pose2D(*(float(v) for v in spec.t_pose))
+    if spec.d_pose is not None:
+        d_pose = Pose2D(float(spec.d_pose[0]), float(spec.d_pose[1]), d_heading)
+    if spec.t_pose is None and spec.d_pose is None and not (
+            free.clear(t_pose.x_m, t_pose.y_m, margin)
+            and free.clear(d_pose.x_m, d_pose.y_m, margin)):
+        pair = free.farthest_pair(side_m, spec.corner_margin_m, margin)
+        if pair is None:
+            raise PlacementError("the map has no two free positions for D and T (each needs "
+                                 f"a free disc of {margin} m, placement.wall_margin_m)")
+        (tx, ty), (dx, dy) = pair
+        t_pose = Pose2D(tx, ty, math.atan2(dy - ty, dx - tx))
+        d_pose = Pose2D(dx, dy, d_heading)
+    for name, pose in (("T", t_pose), ("D", d_pose)):
+        if not free.clear(pose.x_m, pose.y_m, margin):
+            raise PlacementError(f"{name} at ({pose.x_m:.3f}, {pose.y_m:.3f}) is not in the "
+                                 f"map's free space (a free disc of {margin} m)")
+    return t_pose, d_pose
+
+
+def free_lattice_sites(spec: PlacementSpec, side_m: float, population: int, free: FreeSpace,
+                       t_pose: Pose2D, d_pose: Pose2D) -> list[tuple[float, float]]:
+    """lattice_sites in a map: the sites with a free disc of wall_margin_m, D's and T's cells
+    left out; the grid grows until it has at least population - 1 of them."""
+    needed = population + 1
+    default_corners = spec.t_pose is None and spec.d_pose is None and (t_pose, d_pose) == \
+        corner_poses(side_m, spec.corner_margin_m, d_pose.theta_rad)
+    while True:
+        rows, cols = grid_shape(needed)
+        dx, dy = side_m / cols, side_m / rows
+        if default_corners:
+            taken = {(0, 0), (rows - 1, cols - 1)}
+        else:
+            taken = {(min(max(int((p.y_m + side_m / 2) // dy), 0), rows - 1),
+                      min(max(int((p.x_m + side_m / 2) // dx), 0), cols - 1))
+                     for p in (t_pose, d_pose)}
+        sites = []
+        for r in range(rows):
+            for c in range(cols):
+                x, y = -side_m / 2 + (c + 0.5) * dx, -side_m / 2 + (r + 0.5) * dy
+                if (r, c) not in taken and free.clear(x, y, spec.wall_margin_m):
+                    sites.append((x, y))
+        if len(sites) >= population - 1:
+            return sites
+        needed = max(needed + 1, math.ceil(needed * 1.25))
+        rows, cols = grid_shape(needed)
+        # A finer grid would put neighbouring sites closer than two wall margins (>= radii).
+        if min(side_m / cols, side_m / rows) < 2.0 * spec.wall_margin_m:
+            raise PlacementError(f"the map's free space holds no lattice of {population - 1} "
+                                 f"sites (free sites {len(sites)}, cells at least "
+                                 f"{2.0 * spec.wall_margin_m:g} m wide)")
 
 
 def _lattice_choice(n_sites: int, n_f: int, index: int, wanted: int) -> tuple[int, ...]:
@@ -130,26 +204,34 @@ class _Grid:
 
 
 def place(
-    spec: PlacementSpec, side_m: float, radius_m: float, population: int, arrangement: int
+    spec: PlacementSpec, side_m: float, radius_m: float, population: int, arrangement: int,
+    free: FreeSpace | None = None,
 ) -> tuple[RobotSpec, ...]:
-    """The roster of one arrangement: T is robot 0, D robot 1, F-robots 2 and up."""
+    """The roster of one arrangement: T is robot 0, D robot 1, F-robots 2 and up; only on the
+    free space of a map when `free` is given."""
     if population < 2:
         raise PlacementError(f"population {population}: needs at least a T and a D robot")
     n_f = population - 2
-    wanted = count_arrangements(spec, side_m, population)
+    wanted = count_arrangements(spec, side_m, population, free)
     if not 0 <= arrangement < wanted:
         raise PlacementError(f"arrangement {arrangement} not in 0..{wanted - 1}")
     if spec.corner_margin_m < radius_m or spec.wall_margin_m < radius_m:
         raise PlacementError("margins must be at least the robot radius")
     rng = placement_rng(spec.seed * 1_000_003 + population * 1009 + arrangement)
     d_heading = float(rng.uniform(-math.pi, math.pi))
-    t_pose, d_pose = corner_poses(side_m, spec.corner_margin_m, d_heading)
+    if free is None:
+        t_pose, d_pose = corner_poses(side_m, spec.corner_margin_m, d_heading)
+    else:
+        t_pose, d_pose = _map_corners(spec, side_m, free, d_heading)
     if spec.mode == "lattice":
-        sites = lattice_sites(side_m, population)
+        if free is None:
+            sites = lattice_sites(side_m, population)
+        else:
+            sites = free_lattice_sites(spec, side_m, population, free, t_pose, d_pose)
         chosen = [sites[i] for i in _lattice_choice(len(sites), n_f, arrangement, wanted)]
     elif spec.mode == "random":
         chosen = _random_sites(rng, side_m, radius_m, spec.wall_margin_m, n_f,
-                               [(t_pose.x_m, t_pose.y_m), (d_pose.x_m, d_pose.y_m)])
+                               [(t_pose.x_m, t_pose.y_m), (d_pose.x_m, d_pose.y_m)], free)
     else:
         raise PlacementError(f"placement mode {spec.mode!r}; allowed: lattice, random")
     headings = rng.uniform(-math.pi, math.pi, size=n_f)
@@ -161,7 +243,8 @@ def place(
 
 
 def _random_sites(rng: np.random.Generator, side_m: float, radius_m: float, margin_m: float,
-                  n: int, taken: list[tuple[float, float]]) -> list[tuple[float, float]]:
+                  n: int, taken: list[tuple[float, float]],
+                  free: FreeSpace | None = None) -> list[tuple[float, float]]:
     half = side_m / 2 - margin_m
     clearance = 2 * radius_m + 0.01
     # Only sites in the neighbouring cells can be closer than the clearance: the same test
@@ -174,11 +257,13 @@ def _random_sites(rng: np.random.Generator, side_m: float, radius_m: float, marg
             x, y = rng.uniform(-half, half, size=2)
             points = grid.points
             if all(math.hypot(x - points[k][0], y - points[k][1]) >= clearance
-                   for k in grid.near(x, y)):
+                   for k in grid.near(x, y)) and (
+                       free is None or free.clear(float(x), float(y), margin_m)):
                 grid.add(float(x), float(y))
                 break
         else:
-            raise PlacementError(f"cannot fit {n} F-robots in a {side_m} m arena")
+            where = " (in the map's free space)" if free is not None else ""
+            raise PlacementError(f"cannot fit {n} F-robots in a {side_m} m arena{where}")
     return grid.points[len(taken):]
 
 

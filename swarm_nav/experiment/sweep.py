@@ -76,7 +76,7 @@ def trial_specs(experiment: Experiment,
             continue
         for arrangement in experiment.arrangements(population):
             roster = place(experiment.placement_spec(), cfg.arena.side_m, cfg.robot.radius_m,
-                           population, arrangement)
+                           population, arrangement, experiment.free_space())
             for repeat in range(count):
                 seed = trial_seed(cfg.seed, population, arrangement, repeat)
                 for algorithm in cfg.algorithms:

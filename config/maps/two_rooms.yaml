@@ -1,0 +1,8 @@
+# Written by bench/make_maps.py (two_rooms); the map_server format.
+image: two_rooms.pgm
+resolution: 0.02
+origin: [-1.0, -1.0, 0.0]
+occupied_thresh: 0.65
+free_thresh: 0.196
+negate: 0
+mode: trinary
