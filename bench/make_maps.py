@@ -22,7 +22,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from swarm_nav.world.rosmap import write_pgm  # noqa: E402
+from swarm_nav.core.rosmap import write_pgm  # noqa: E402
 
 RES = 0.02
 SIDE = 2.0

@@ -6,7 +6,8 @@ With `by_mode`, each robot's disc shows what it was doing at that tick (the `beh
 
 Everything comes from /world/state (metrics.load_trajectory); the arena size, robot radius and
 IR range come from the trial's params.yaml when the bag sits in a trial directory
-(`<trial>/bag/`), and the title from its trial.json. matplotlib's Agg canvas only: no display.
+(`<trial>/bag/`), and the title from its trial.json; so does the arena's map (arena.map), whose
+occupied cells are drawn as brown boxes. matplotlib's Agg canvas only: no display.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from swarm_nav.record.metrics import Trajectory, iter_decoded, load_trajectory, 
 
 ROLE_COLORS = {Role.T: "#d62020", Role.D: "#1f5fd6", Role.F: "#8a8a8a"}
 LINK_COLOR = "#1fa34a"
+OBSTACLE_COLOR = "#6b5640"  # a brown no other artist uses
 # By mode: the algorithm colours of the plots for adaptive's two behaviours, purple beacons;
 # FIXED and WALKER keep the role colour.
 BEHAVIOUR_COLORS = {Behaviour.CARDINALITY: "#1f77b4", Behaviour.CAN: "#ff7f0e",
@@ -48,6 +50,7 @@ class TrialContext:
     robot_radius_m: float = DEFAULT_RADIUS_M
     ir_range_m: float | None = None
     title: str = ""
+    map_path: str = ""  # arena.map: its obstacles are drawn
 
 
 def load_behaviours(bag: str | os.PathLike[str], traj: Trajectory,
@@ -69,12 +72,14 @@ def trial_context(bag: str | os.PathLike[str]) -> TrialContext:
     if trial_dir is None:
         return TrialContext()
     side = radius = ir_range = None
+    map_path = ""
     try:
         world = yaml.safe_load((trial_dir / "params.yaml").read_text())["/world"]
         params = world["ros__parameters"]
         side = float(params["arena"]["side_m"])
         radius = float(params["robot"]["radius_m"])
         ir_range = float(params["medium"]["ir_range_m"])
+        map_path = str(params["arena"].get("map") or "")
     except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError):
         pass
     title = ""
@@ -87,7 +92,7 @@ def trial_context(bag: str | os.PathLike[str]) -> TrialContext:
                  f"({trial.get('algorithm', '?')}, {trial.get('population', '?')} robots)")
     except (OSError, ValueError, TypeError):
         title = trial_dir.name
-    return TrialContext(side, radius or DEFAULT_RADIUS_M, ir_range, title)
+    return TrialContext(side, radius or DEFAULT_RADIUS_M, ir_range, title, map_path)
 
 
 def _arena_side(traj: Trajectory, ctx: TrialContext, radius: float) -> float:
@@ -125,6 +130,11 @@ class _Scene:
         half = side / 2
         walls = Rectangle((-half, -half), side, side, fill=False, lw=2.0, ec="#333333")
         ax.add_patch(walls)
+        if ctx.map_path:
+            from swarm_nav.core.rosmap import load_map
+            for x0, y0, x1, y1 in load_map(ctx.map_path).boxes().tolist():
+                ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fc=OBSTACLE_COLOR, ec="none",
+                                       zorder=1))
         pad = 0.04 * side
         ax.set_xlim(-half - pad, half + pad)
         ax.set_ylim(-half - pad, half + pad)
@@ -250,11 +260,13 @@ def render_gif(traj: Trajectory, out: str | os.PathLike[str], ctx: TrialContext 
 def render_bag(bag: str | os.PathLike[str], out: str | os.PathLike[str],
                time_s: float | None = None, fps: int = 10, every: int = 10,
                arena_side_m: float | None = None, allow_incomplete: bool = False,
-               by_mode: bool = False) -> dict:
+               by_mode: bool = False, map_path: str | os.PathLike[str] | None = None) -> dict:
     """PNG or GIF by the output's suffix; returns what was drawn (for the CLI's summary).
 
     `allow_incomplete`: draw the readable part of a bag whose recorder did not finish.
-    `by_mode`: colour each robot by the behaviour it transmitted (load_behaviours)."""
+    `by_mode`: colour each robot by the behaviour it transmitted (load_behaviours).
+    `map_path`: the arena's map, for a bag without a trial's params.yaml (rosmap.MapError, a
+    ValueError, when it cannot be read)."""
     path = Path(out)
     suffix = path.suffix.lower()
     if suffix not in (".png", ".gif"):
@@ -262,7 +274,11 @@ def render_bag(bag: str | os.PathLike[str], out: str | os.PathLike[str],
     traj = load_trajectory(bag, allow_incomplete)
     ctx = trial_context(bag)
     if arena_side_m is not None:
-        ctx = TrialContext(arena_side_m, ctx.robot_radius_m, ctx.ir_range_m, ctx.title)
+        ctx = TrialContext(arena_side_m, ctx.robot_radius_m, ctx.ir_range_m, ctx.title,
+                           ctx.map_path)
+    if map_path is not None:
+        ctx = TrialContext(ctx.arena_side_m, ctx.robot_radius_m, ctx.ir_range_m, ctx.title,
+                           str(map_path))
     behaviours = load_behaviours(bag, traj, allow_incomplete) if by_mode else None
     path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".png":

@@ -48,7 +48,7 @@ class ArenaParams:
     side_m: float = _p(2.0, "side of the square arena (m); origin at its centre", gt=0.0, le=100.0)
     wall_thickness_m: float = _p(0.02, "wall thickness (m)", gt=0.0)
     map: str = _p("", "a map_server map YAML whose occupied cells are static obstacles inside "
-                      "the walls (world/rosmap.py); empty: no obstacles")
+                      "the walls (core/rosmap.py); empty: no obstacles")
 
 
 @dataclass(frozen=True, slots=True)

@@ -500,7 +500,7 @@ def _resolve_map(config: ExperimentConfig, source: Path) -> ExperimentConfig:
     path = Path(config.arena.map).expanduser()
     if not path.is_absolute():
         path = source.resolve().parent / path
-    from swarm_nav.world.rosmap import MapError, load_map
+    from swarm_nav.core.rosmap import MapError, load_map
     try:
         occupancy = load_map(path)
     except MapError as exc:

@@ -1,4 +1,4 @@
-"""Where robots may be placed in a map (world/rosmap.py): free cells only, and D and T at the
+"""Where robots may be placed in a map (core/rosmap.py): free cells only, and D and T at the
 worst-case pair of free positions. Used by experiment/placement.py when the arena has a map.
 
 A disc may sit at (x, y) when every map cell that meets its bounding square [x - m, x + m] x
@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from swarm_nav.world.rosmap import FREE, OccupancyMap, load_map
+from swarm_nav.core.rosmap import FREE, OccupancyMap, load_map
 
 # D and T candidate positions when the arena's corners are not free: a grid this many points
 # per side at most (the farthest pair of 60 x 60 points is a (3600, 3600) distance matrix).

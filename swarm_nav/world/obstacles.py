@@ -1,4 +1,4 @@
-"""Static obstacles of a map (world/rosmap.py): axis-aligned boxes that the proximity rays and the
+"""Static obstacles of a map (core/rosmap.py): axis-aligned boxes that the proximity rays and the
 IR line of sight see, in the same numpy-batch style as the walls and the discs.
 
 The boxes are the map's occupied cells merged into rectangles (OccupancyMap.boxes). Each query

@@ -106,7 +106,7 @@ class ArenaPhysics:
         obstacles: np.ndarray | None = None,
     ) -> None:
         """obstacles: (B, 4) x0, y0, x1, y1 of static boxes inside the walls (a map's occupied
-        cells, world/rosmap.py); none by default."""
+        cells, core/rosmap.py); none by default."""
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
         if len(fixed) != len(poses):
             raise ValueError("fixed must have one flag per pose")

@@ -103,7 +103,7 @@ def map_obstacles(params: WorldParams) -> Obstacles:
     """The obstacles of params.arena.map (none without one); rosmap.MapError if unusable."""
     if not params.arena.map:
         return Obstacles(np.zeros((0, 4)))
-    from swarm_nav.world.rosmap import load_map
+    from swarm_nav.core.rosmap import load_map
     return Obstacles(load_map(params.arena.map).boxes())
 
 

@@ -103,3 +103,15 @@ def test_arena_side_inferred_when_unknown() -> None:
     assert render._arena_side(traj, render.TrialContext(), 0.037) == 2.0
     traj.xy[3, 2] = (1.6, 0.0)
     assert render._arena_side(traj, render.TrialContext(), 0.037) == 3.3
+
+
+def test_a_maps_obstacles_are_drawn(tmp_path: Path) -> None:
+    from swarm_nav.resources import config_file
+
+    plain, mapped = tmp_path / "plain.png", tmp_path / "map.png"
+    render.render_png(trajectory(), plain, render.TrialContext(2.0, 0.037, 0.4, "test"))
+    render.render_png(trajectory(), mapped, render.TrialContext(
+        2.0, 0.037, 0.4, "test", str(config_file("maps/two_rooms.yaml"))))
+    assert colour_pixels(plain, render.OBSTACLE_COLOR) == 0
+    # The wall across the middle: 4 cm x 1.7 m of a 2 m arena drawn about 500 px wide.
+    assert colour_pixels(mapped, render.OBSTACLE_COLOR) > 500

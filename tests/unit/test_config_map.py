@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from swarm_nav.core.rosmap import write_pgm
 from swarm_nav.experiment.config import ConfigError, load_experiment
-from swarm_nav.world.rosmap import write_pgm
 
 
 def _config(tmp_path, extra: str = "") -> object:

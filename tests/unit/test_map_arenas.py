@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from swarm_nav.core.params import ArenaParams, ControllerParams, WorldParams
+from swarm_nav.core.rosmap import load_map, write_pgm
 from swarm_nav.experiment.config import ConfigError, load_experiment
 from swarm_nav.experiment.freespace import FreeSpace
 from swarm_nav.experiment.inprocess import run_trial
 from swarm_nav.experiment.placement import PlacementSpec, count_arrangements, place
 from swarm_nav.experiment.sweep import trial_specs
 from swarm_nav.resources import config_file
-from swarm_nav.world.rosmap import load_map, write_pgm
 
 MAPS = ("open_2m", "two_rooms", "cluttered")
 R = 0.037

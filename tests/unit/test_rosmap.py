@@ -1,4 +1,4 @@
-"""The map_server map loader (swarm_nav/world/rosmap.py): nav2's reading of the pixels, the
+"""The map_server map loader (swarm_nav/core/rosmap.py): nav2's reading of the pixels, the
 image orientation, the box cover of the occupied cells and the errors naming the problem."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarm_nav.world.rosmap import FREE, OCCUPIED, UNKNOWN, MapError, load_map, write_pgm
+from swarm_nav.core.rosmap import FREE, OCCUPIED, UNKNOWN, MapError, load_map, write_pgm
 
 
 def _write(tmp_path, gray, name="m", **meta):

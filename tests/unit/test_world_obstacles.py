@@ -11,9 +11,9 @@ import pymunk
 import pytest
 
 from swarm_nav.core.params import ArenaParams, WorldParams
+from swarm_nav.core.rosmap import write_pgm
 from swarm_nav.core.types import NavPayload, Pose2D, RobotSpec, Role, VelocityCommand
 from swarm_nav.world.obstacles import Obstacles
-from swarm_nav.world.rosmap import write_pgm
 from swarm_nav.world.world import World
 
 PARAMS = WorldParams()

@@ -22,6 +22,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="GIF: one frame every N ticks (default 10)")
     parser.add_argument("--arena-side", type=positive_float, metavar="M",
                         help="arena side in m (default: from the trial's params.yaml)")
+    parser.add_argument("--map", metavar="MAP.yaml",
+                        help="the arena's map_server map, its obstacles drawn (default: "
+                             "arena.map of the trial's params.yaml)")
     parser.add_argument("--by-mode", action="store_true",
                         help="colour each robot by its transmitted behaviour (adaptive's "
                              "cardinality/can, hoff_cardinality's beacons)")
@@ -34,7 +37,7 @@ def main(args: argparse.Namespace) -> int:
     try:
         drawn = render_bag(args.bag, args.output, args.time, args.fps, args.every,
                            args.arena_side, allow_incomplete=say_if_torn(args.bag),
-                           by_mode=args.by_mode)
+                           by_mode=args.by_mode, map_path=args.map)
     except ValueError as exc:
         raise ToolError(str(exc)) from None
     if "frames" in drawn:
