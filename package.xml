@@ -23,6 +23,7 @@
   <depend>builtin_interfaces</depend>
   <depend>rcl_interfaces</depend>
   <depend>sensor_msgs</depend>
+  <depend>nav_msgs</depend>
   <exec_depend>ament_index_python</exec_depend>
 
   <exec_depend>python3-numpy</exec_depend>

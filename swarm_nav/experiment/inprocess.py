@@ -216,7 +216,8 @@ def run_trial_inprocess(
     if options.record:
         from swarm_nav.experiment.simbag import SimBag
 
-        bag = SimBag(trial_dir / "bag", spec.roster, spec.world.timing.control_period_s)
+        bag = SimBag(trial_dir / "bag", spec.roster, spec.world.timing.control_period_s,
+                     spec.world.arena.map)
     should_stop = None if stop_event is None else stop_event.is_set
     run_started = time.perf_counter()
     try:

@@ -15,7 +15,8 @@ says which (`log_time`).
 
 What a process bag has and this one has not: /rosout and /parameter_events (no nodes), and
 /world/markers (a viewer aid the world publishes at a wall-clock rate, about 5 Hz, whatever
-the sim speed: there is no wall clock to pace it by here, and no viewer).
+the sim speed: there is no wall clock to pace it by here, and no viewer). With a map both have
+/map, once at time 0.
 """
 
 from __future__ import annotations
@@ -49,7 +50,9 @@ def offered_qos(spec: Mapping[str, object], publishers: int = 1) -> str:
 class SimBag:
     """A Tap (inprocess.Tap) that writes the trial's bag in `bag_dir`."""
 
-    def __init__(self, bag_dir: Path, roster: Sequence[t.RobotSpec], period_s: float) -> None:
+    def __init__(self, bag_dir: Path, roster: Sequence[t.RobotSpec], period_s: float,
+                 map_path: str = "") -> None:
+        """map_path: the arena's map, written once on /map at tick 0 (record/mapgrid.py)."""
         self._period_ns = round(period_s * 1e9)
         self._writer = BagWriter(bag_dir, custom_data={
             "recorded_by": "swarm_nav in-process runner",
@@ -67,6 +70,16 @@ class SimBag:
         for rid in ids:
             w.add_topic(self._sensors[rid], FRAME_TYPE, data, type_hash=None)
             w.add_topic(self._cmd[rid], TWIST_TYPE, data, type_hash=None)
+        if map_path:
+            from swarm_nav.core.rosmap import load_map
+            from swarm_nav.record.mapgrid import (
+                MAP_QOS_SPEC,
+                MAP_TOPIC,
+                MAP_TYPE,
+                encode_occupancy_grid,
+            )
+            w.add_topic(MAP_TOPIC, MAP_TYPE, offered_qos(MAP_QOS_SPEC), type_hash=None)
+            w.write(MAP_TOPIC, encode_occupancy_grid(load_map(map_path)), 0)
 
     def on_events(self, events: Sequence[t.TrialEvent]) -> None:
         for event in events:

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import yaml
 from geometry_msgs.msg import TwistStamped
+from nav_msgs.msg import OccupancyGrid
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -47,9 +48,10 @@ from swarm_nav.nodes.drain import (
 )
 from swarm_nav.nodes.epuck_emulation import EpuckDriverEmulation
 from swarm_nav.nodes.markers import build_markers
-from swarm_nav.nodes.qos import DATA_QOS, EVENTS_QOS
+from swarm_nav.nodes.qos import DATA_QOS, EVENTS_QOS, profile
 from swarm_nav.nodes.ros_params import declare_dataclass
 from swarm_nav.record import cdr
+from swarm_nav.record.mapgrid import MAP_QOS_SPEC, MAP_TOPIC, encode_occupancy_grid
 from swarm_nav.testhold import armed
 from swarm_nav.world.lockstep import LockstepBarrier
 from swarm_nav.world.world import World, validate_roster
@@ -80,6 +82,11 @@ class WorldNode(Node):
         self.state_pub = self.create_publisher(WorldState, t.STATE_TOPIC, DATA_QOS)
         self.markers_pub = self.create_publisher(MarkerArray, t.MARKERS_TOPIC, 10)
         self.events_pub = self.create_publisher(TrialEvent, t.EVENTS_TOPIC, EVENTS_QOS)
+        self.map_pub = None
+        if self.params.arena.map:  # once, transient local: a late viewer or recorder gets it
+            from swarm_nav.core.rosmap import load_map
+            self.map_pub = self.create_publisher(OccupancyGrid, MAP_TOPIC, profile(MAP_QOS_SPEC))
+            self.map_pub.publish(encode_occupancy_grid(load_map(self.params.arena.map)))
         self.barrier = LockstepBarrier(self.ids, self.period_ns, self.drops,
                                        run.unresponsive_timeout_s, run.resend_period_s)
         self.sensor_pubs = {}
