@@ -52,10 +52,13 @@ def test_every_panel_is_placed_and_configured() -> None:
     assert kinds == {"3D", "Plot", "StateTransitions", "RawMessages"}
 
 
-def test_the_3d_panel_shows_the_markers_in_the_arena_frame() -> None:
+def test_the_3d_panel_shows_the_markers_and_the_map_in_the_arena_frame() -> None:
+    from swarm_nav.record.mapgrid import MAP_TOPIC
+
     (panel,) = [c for k, c in load()["configById"].items() if k.startswith("3D!")]
     assert panel["followTf"] == ARENA_FRAME
-    assert panel["topics"] == {t.MARKERS_TOPIC: {"visible": True}}
+    # /map only exists with arena.map (record/mapgrid.py); without it the entry shows nothing.
+    assert panel["topics"] == {t.MARKERS_TOPIC: {"visible": True}, MAP_TOPIC: {"visible": True}}
     assert panel["layers"]["grid"]["frameId"] == ARENA_FRAME
 
 
