@@ -7,7 +7,8 @@ With `by_mode`, each robot's disc shows what it was doing at that tick (the `beh
 Everything comes from /world/state (metrics.load_trajectory); the arena size, robot radius and
 IR range come from the trial's params.yaml when the bag sits in a trial directory
 (`<trial>/bag/`), and the title from its trial.json; so does the arena's map (arena.map), whose
-occupied cells are drawn as brown boxes. matplotlib's Agg canvas only: no display.
+occupied cells are drawn as brown boxes (from the bag's /map when it has one, which both
+backends record with a map, else from the map file). matplotlib's Agg canvas only: no display.
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ class TrialContext:
     ir_range_m: float | None = None
     title: str = ""
     map_path: str = ""  # arena.map: its obstacles are drawn
+    obstacles: tuple[tuple[float, float, float, float], ...] = ()  # boxes, from the bag's /map
 
 
 def load_behaviours(bag: str | os.PathLike[str], traj: Trajectory,
@@ -65,6 +67,21 @@ def load_behaviours(bag: str | os.PathLike[str], traj: Trajectory,
         if k is not None and i is not None:
             out[k, i] = int(msg.behaviour)
     return out
+
+
+def bag_obstacles(bag: str | os.PathLike[str], allow_incomplete: bool = False
+                  ) -> tuple[tuple[float, float, float, float], ...]:
+    """The boxes of the occupied cells of the bag's /map (the first one), () without it."""
+    from swarm_nav.core.rosmap import OccupancyMap
+    from swarm_nav.record.mapgrid import MAP_TOPIC
+
+    for _, grid in iter_decoded(bag, [MAP_TOPIC], allow_incomplete):
+        cells = np.asarray(grid.data, dtype=np.int8).reshape(grid.info.height, grid.info.width)
+        occupancy = OccupancyMap(cells, float(grid.info.resolution),
+                                 float(grid.info.origin.position.x),
+                                 float(grid.info.origin.position.y))
+        return tuple(tuple(box) for box in occupancy.boxes().tolist())
+    return ()
 
 
 def trial_context(bag: str | os.PathLike[str]) -> TrialContext:
@@ -130,9 +147,12 @@ class _Scene:
         half = side / 2
         walls = Rectangle((-half, -half), side, side, fill=False, lw=2.0, ec="#333333")
         ax.add_patch(walls)
-        if ctx.map_path:
+        boxes = list(ctx.obstacles)
+        if not boxes and ctx.map_path:
             from swarm_nav.core.rosmap import load_map
-            for x0, y0, x1, y1 in load_map(ctx.map_path).boxes().tolist():
+            boxes = load_map(ctx.map_path).boxes().tolist()
+        if boxes:
+            for x0, y0, x1, y1 in boxes:
                 ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fc=OBSTACLE_COLOR, ec="none",
                                        zorder=1))
         pad = 0.04 * side
@@ -279,6 +299,9 @@ def render_bag(bag: str | os.PathLike[str], out: str | os.PathLike[str],
     if map_path is not None:
         ctx = TrialContext(ctx.arena_side_m, ctx.robot_radius_m, ctx.ir_range_m, ctx.title,
                            str(map_path))
+    else:
+        ctx = TrialContext(ctx.arena_side_m, ctx.robot_radius_m, ctx.ir_range_m, ctx.title,
+                           ctx.map_path, bag_obstacles(bag, allow_incomplete))
     behaviours = load_behaviours(bag, traj, allow_incomplete) if by_mode else None
     path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".png":

@@ -115,3 +115,24 @@ def test_a_maps_obstacles_are_drawn(tmp_path: Path) -> None:
     assert colour_pixels(plain, render.OBSTACLE_COLOR) == 0
     # The wall across the middle: 4 cm x 1.7 m of a 2 m arena drawn about 500 px wide.
     assert colour_pixels(mapped, render.OBSTACLE_COLOR) > 500
+
+
+def test_the_obstacles_of_an_in_process_bag_are_drawn_from_its_map_topic(tmp_path: Path) -> None:
+    from swarm_nav.experiment.config import load_experiment
+    from swarm_nav.experiment.inprocess import run_trial
+    from swarm_nav.experiment.simbag import SimBag
+    from swarm_nav.experiment.sweep import trial_specs
+    from swarm_nav.resources import config_file
+
+    experiment = load_experiment(config_file("maps/run_two_rooms.yaml"),
+                                 ["algorithms=[can]", "populations=[3]"])
+    spec = trial_specs(experiment)[0]
+    bag = SimBag(tmp_path / "bag", spec.roster, spec.world.timing.control_period_s,
+                 spec.world.arena.map)
+    run_trial(spec.world, spec.controller, spec.roster, spec.seed, max_ticks=20, tap=bag)
+    bag.close()
+    boxes = render.bag_obstacles(tmp_path / "bag")
+    assert len(boxes) == 2  # the wall above and below the door
+    out = tmp_path / "t.png"
+    render.render_bag(tmp_path / "bag", out)
+    assert colour_pixels(out, render.OBSTACLE_COLOR) > 500
