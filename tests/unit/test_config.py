@@ -157,3 +157,21 @@ def test_a_rate_in_process_is_refused() -> None:
                                           r"ROS graph is watched"):
         load_experiment(None, ["runtime.backend=inprocess", "runtime.realtime_rate=5"])
     assert load_experiment(None, ["runtime.realtime_rate=5"]).config.runtime.realtime_rate == 5
+
+
+def test_runtime_options_are_the_runtime_section_field_for_field() -> None:
+    """experiment/trial.py's RuntimeOptions (what a backend is handed: a trial can be run
+    without a config) states the config's runtime section again; the two must not drift: the
+    same fields, and the same defaults, so a trial run from code behaves as one from a config
+    that leaves the section out."""
+    import dataclasses
+
+    from swarm_nav.experiment.config import RuntimeConfig
+    from swarm_nav.experiment.trial import RuntimeOptions
+
+    options = {f.name: f.default for f in dataclasses.fields(RuntimeOptions)}
+    config = RuntimeConfig().model_dump()
+    assert sorted(options) == sorted(config)
+    differ = {k: (options[k], config[k]) for k in options
+              if options[k] != config[k] and not (options[k] == () and config[k] == [])}
+    assert differ == {}
