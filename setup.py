@@ -42,5 +42,12 @@ setup(
             "epuck_bridge_node = swarm_nav.nodes.epuck_bridge_node:main",
             "swarm-nav = swarm_nav.tools.cli:main",
         ],
+        # The built-in algorithms, registered as a plugin registers its own (docs/plugins.md;
+        # swarm_nav/controllers/builtin.py ENTRY_POINTS is the same list).
+        "swarm_nav.algorithms": [
+            f"{name} = swarm_nav.controllers.builtin:{name.upper()}"
+            for name in ("random_walk", "random_walk_homing", "can", "cardinality", "adaptive",
+                         "hoff_cardinality")
+        ],
     },
 )

@@ -1,7 +1,9 @@
 """swarm_nav.controllers: the pure robot algorithms (T, D and F for each algorithm).
 
-`make_controller` is the one entry point the ROS robot node and the in-process runner use.
-docs/algorithms.md explains every rule and parameter.
+`make_controller` is the one entry point the ROS robot node and the in-process runner use; it
+builds the controller of the algorithm registered under params.algorithm (registry.py: the
+built-ins and installed plugins alike, docs/plugins.md). docs/algorithms.md explains every rule
+and parameter.
 """
 
 from __future__ import annotations
@@ -19,18 +21,18 @@ from swarm_nav.core.params import (
 from swarm_nav.core.streams import RobotStreams
 from swarm_nav.core.types import ControlOutput, Role, SensorFrame
 
-from .hoff import HoffForagerController, HoffSeekerController
+from . import registry
+from .builtin import BUILTINS
+from .registry import AlgorithmError, Build
 from .robots import ForagerController, SeekerController, TargetController
 
-# The allowed algorithms are declared once, on the parameter itself.
-ALGORITHMS: tuple[str, ...] = tuple(
-    next(f for f in dataclasses.fields(ControllerParams) if f.name == "algorithm").metadata[
-        "choices"
-    ]
-)
+# swarm_nav's own algorithms (registered through setup.py's entry points like any plugin's);
+# registry.names() lists every installed one.
+ALGORITHMS: tuple[str, ...] = tuple(a.name for a in BUILTINS)
 
 __all__ = [
     "ALGORITHMS",
+    "AlgorithmError",
     "Controller",
     "ForagerController",
     "SeekerController",
@@ -67,6 +69,16 @@ def validate_params(params: ControllerParams) -> None:
         value = getattr(params, f.name)
         meta = f.metadata
         key = f"controller.{f.name}"
+        if f.name == "algorithm":
+            try:
+                registry.get(value)
+            except AlgorithmError as exc:  # naming the package behind it
+                raise AlgorithmError(f"{key}: {exc}") from None
+            continue
+        if isinstance(f.default, str) and "choices" not in meta:
+            if not isinstance(value, str):
+                raise ValueError(f"{key}: {value!r} must be a string")
+            continue
         if "choices" in meta:
             if value not in meta["choices"]:
                 raise ValueError(f"{key}: {value!r} is not one of {', '.join(meta['choices'])}")
@@ -105,11 +117,13 @@ def make_controller(
     layout the world (or driver) reports proximity_m in."""
     validate_params(params)
     role = Role.parse(role)
-    if role == Role.T:
-        return TargetController(robot_id)
-    hoff = params.algorithm == "hoff_cardinality"
-    if role == Role.F:
-        forager = HoffForagerController if hoff else ForagerController
-        return forager(robot_id, params, streams, limits, proximity_angles_deg)
-    seeker = HoffSeekerController if hoff else SeekerController
-    return seeker(robot_id, params, streams, limits, proximity_angles_deg)
+    algorithm = registry.get(params.algorithm)
+    try:
+        options = algorithm.options(params.plugin_params)
+    except ValueError as exc:  # pydantic's ValidationError is one
+        raise AlgorithmError(
+            f"controller.plugin_params: bad parameters for {params.algorithm!r} (package "
+            f"{registry.package_of(params.algorithm)}): {exc}") from None
+    build = Build(robot_id, role, params, options, streams, limits,
+                  tuple(proximity_angles_deg))
+    return algorithm.factory(role)(build)

@@ -117,13 +117,18 @@ class ControllerParams:
     experiment config and swarm_nav.controllers.validate_params accept).
     """
 
+    # Any algorithm registered in the entry-point group swarm_nav.algorithms
+    # (controllers/registry.py): the built-ins below, or a plugin's (docs/plugins.md).
     algorithm: str = field(default="cardinality", metadata={
-        "choices": ("random_walk", "random_walk_homing", "can", "cardinality", "adaptive",
-                    "hoff_cardinality"),
         "doc": "navigation algorithm: random_walk (D ignores messages), random_walk_homing (D "
                "steers to T only while it hears T itself), can, cardinality, adaptive (can or "
                "cardinality by locally sensed density), hoff_cardinality (Hoff et al.'s "
-               "beacons)"})
+               "beacons), or a plugin's name"})
+    # The algorithm's own parameters (a plugin's params_model), as canonical JSON; "" for
+    # none. The experiment config's `plugins.<name>` section fills it (not a controller key).
+    plugin_params: str = field(default="", metadata={
+        "config": False,
+        "doc": "the algorithm's own parameters as JSON (a plugin's; empty for the built-ins)"})
     # 78 % of the e-puck's top wheel speed (0.129 m/s): leaves headroom for steering while driving
     # so a gentle correction does not force the wheel limit to cut the forward speed.
     cruise_speed_mps: float = field(default=0.10, metadata={

@@ -23,6 +23,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
 
+from swarm_nav.controllers import registry
 from swarm_nav.core import params as core_params
 from swarm_nav.core.runparams import WorldRunParams
 from swarm_nav.experiment.composition import AUTO, MAX_ROBOT_PROCESSES, process_count
@@ -93,6 +94,8 @@ def model_for(cls: type) -> type[BaseModel]:
         hint = hints[f.name]
         default = f.default
         meta = dict(f.metadata or {})
+        if meta.get("config") is False:  # filled from another section (plugin_params)
+            continue
         if dataclasses.is_dataclass(hint):
             sub = model_for(hint)
             fields[f.name] = (sub, Field(default_factory=sub))
@@ -262,11 +265,16 @@ class ExperimentConfig(BaseModel):
     seed: int = Field(1, ge=0, le=2**31 - 1, description="base seed; each trial's seed "
                                                          "derives from it")
     repeats: int = Field(1, ge=1, le=1000, description="runs of every arrangement")
-    algorithms: list[Literal["random_walk", "random_walk_homing", "can", "cardinality",
-                             "adaptive", "hoff_cardinality"]] = Field(
+    algorithms: list[str] = Field(
         default_factory=lambda: ["cardinality"], min_length=1,
         description="algorithms to compare: random_walk, random_walk_homing, can, cardinality, "
-                    "adaptive, hoff_cardinality")
+                    "adaptive, hoff_cardinality, or an installed plugin's name "
+                    "(docs/plugins.md)")
+    plugins: dict[str, dict[str, Any]] = Field(
+        default_factory=dict,
+        description="a plugin algorithm's own parameters, under its name (plugins: "
+                    "{my_algorithm: {gain: 2.0}}), validated by the plugin's pydantic model; "
+                    "one not given takes the model's defaults")
     populations: list[int] = Field(
         default_factory=lambda: [6], min_length=1,
         description="robot counts (T and D included), each 2..200 with the processes backend, "
@@ -279,6 +287,13 @@ class ExperimentConfig(BaseModel):
     controller: ControllerConfig = Field(default_factory=ControllerConfig)
     placement: PlacementConfig = Field(default_factory=PlacementConfig)
     runtime: RuntimeConfig = Field(default_factory=RuntimeConfig)
+
+    @field_validator("algorithms")
+    @classmethod
+    def _algorithms(cls, value: list[str]) -> list[str]:
+        if len(set(value)) != len(value):
+            raise ValueError("algorithms repeat")
+        return value
 
     @field_validator("populations")
     @classmethod
@@ -372,9 +387,21 @@ class Experiment:
     @property
     def resolved(self) -> dict:
         """Every key with its value: what DIR/config.yaml holds, and what --resume reads back.
-        controller.algorithm is left out: `algorithms` decides it per trial."""
+        controller.algorithm is left out: `algorithms` decides it per trial. `plugins` holds
+        every listed plugin's parameters with its model's defaults filled in, and is left out
+        when no listed algorithm has parameters (what configs before plugins resolved to)."""
         data = self.config.model_dump(mode="json")
         data["controller"].pop("algorithm", None)
+        plugins = {}
+        for name in self.config.algorithms:
+            algorithm = registry.get(name)
+            if algorithm.params_model is not None:
+                plugins[name] = json.loads(
+                    algorithm.options_json(self.config.plugins.get(name, {})))
+        if plugins:
+            data["plugins"] = plugins
+        else:
+            data.pop("plugins")
         return data
 
     @property
@@ -388,7 +415,11 @@ class Experiment:
             core_params.WorldParams(), {k: data[k] for k in WORLD_SECTIONS})
 
     def controller_params(self, algorithm: str) -> core_params.ControllerParams:
-        values = dict(self.resolved["controller"], algorithm=algorithm)
+        resolved = self.resolved
+        plugin = resolved.get("plugins", {}).get(algorithm)
+        plugin_params = "" if plugin is None else json.dumps(
+            plugin, sort_keys=True, separators=(",", ":"))
+        values = dict(resolved["controller"], algorithm=algorithm, plugin_params=plugin_params)
         return core_params.replace_fields(core_params.ControllerParams(), values)
 
     def placement_spec(self) -> PlacementSpec:
@@ -498,6 +529,40 @@ def _check_composition(cfg: ExperimentConfig, source: Path) -> None:
                     f"{-(-n // MAX_ROBOT_PROCESSES)} or auto")
 
 
+def _check_algorithms(cfg: ExperimentConfig, source: Path) -> None:
+    """Every listed algorithm is registered and loads; every `plugins` section belongs to a
+    listed algorithm with parameters and passes its model."""
+    for i, name in enumerate(cfg.algorithms):
+        try:
+            registry.get(name)
+        except registry.AlgorithmError as exc:
+            raise _error(source, (f"algorithms.{i}",), f"algorithms.{i}: {exc}") from None
+    for name, given in cfg.plugins.items():
+        key = f"plugins.{name}"
+        if name not in cfg.algorithms:
+            raise _error(source, (key, "algorithms"),
+                         f"{key}: {name!r} is not in algorithms ({', '.join(cfg.algorithms)})")
+        algorithm = registry.get(name)
+        model = algorithm.params_model
+        if model is None:
+            raise _error(source, (key,), f"{key}: algorithm {name!r} takes no parameters")
+        try:
+            model.model_validate(given)
+        except ValidationError as exc:
+            errors = exc.errors()
+            first = errors[0]
+            where = ".".join([key, *(str(p) for p in first["loc"])])
+            more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+            if first["type"] == "extra_forbidden":
+                detail = f"{where}: unknown key; allowed: {', '.join(sorted(model.model_fields))}"
+            else:
+                got = first.get("input")
+                shown = "" if isinstance(got, dict) else f" (got {got!r})"
+                detail = f"{where}: {first['msg']}{shown}"
+            raise _error(source, (where,), f"{detail}{more} (package "
+                                           f"{registry.package_of(name)})") from None
+
+
 def _check_feasible(experiment: Experiment, source: Path) -> None:
     cfg = experiment.config
     runtime = cfg.runtime
@@ -531,6 +596,7 @@ def _check_feasible(experiment: Experiment, source: Path) -> None:
     if "algorithm" in cfg.controller.model_fields_set:
         raise _error(source, ("controller.algorithm",),
                      "controller.algorithm: set the list `algorithms` instead")
+    _check_algorithms(cfg, source)
     _check_composition(cfg, source)
     try:
         irrb.resolve(experiment.world_params().medium)

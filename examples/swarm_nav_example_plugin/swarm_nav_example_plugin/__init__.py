@@ -1,0 +1,1 @@
+"""An example swarm_nav algorithm plugin (docs/plugins.md in swarm_nav)."""
