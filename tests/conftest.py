@@ -55,7 +55,11 @@ def python_exe() -> str:
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     # The tier of a test is its folder (docs/architecture.md §10): `pytest -m "not system"`
     # skips the slow one.
+    # Tests outside tests/ (the example plugin's, examples/*/tests) are unit tests.
     for item in items:
-        tier = Path(str(item.fspath)).relative_to(REPO / "tests").parts[0]
+        path = Path(str(item.fspath))
+        if not path.is_relative_to(REPO / "tests"):
+            continue
+        tier = path.relative_to(REPO / "tests").parts[0]
         if tier in ("ros", "system"):
             item.add_marker(getattr(pytest.mark, tier))
