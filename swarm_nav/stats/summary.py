@@ -95,7 +95,9 @@ def summarize(rows: Iterable[dict], time_limit_s: float | None = None) -> list[G
 
 
 def format_table(summaries: Sequence[GroupSummary]) -> str:
-    header = f"{'algorithm':<12} {'pop':>3} {'trials':>6} {'success':>8} " \
+    # 12 columns for the algorithm (the built-ins' names), wider for a plugin's longer name.
+    width = max([12, *(len(s.algorithm) for s in summaries)])
+    header = f"{'algorithm':<{width}} {'pop':>3} {'trials':>6} {'success':>8} " \
              f"{'mean T (s)':>10} {'95% CI (s)':>21} {'timeout':>7} {'error':>5}"
     lines = [header, "-" * len(header)]
     for s in summaries:
@@ -103,7 +105,7 @@ def format_table(summaries: Sequence[GroupSummary]) -> str:
         mean = f"{t.mean:10.1f}" if t.mean is not None else f"{'-':>10}"
         ci = f"[{t.low:8.1f}, {t.high:8.1f}]" if t.low is not None else f"{'-':>21}"
         rate = f"{100 * s.success_rate:7.0f}%" if s.trials else f"{'-':>8}"
-        lines.append(f"{s.algorithm:<12} {s.population:>3} {s.trials:>6} {rate} {mean} "
+        lines.append(f"{s.algorithm:<{width}} {s.population:>3} {s.trials:>6} {rate} {mean} "
                      f"{ci:>21} {s.timeouts:>7} {s.errors:>5}")
     interrupted = sum(s.interrupted for s in summaries)
     if interrupted:
