@@ -8,6 +8,7 @@ come from its counter-based streams (swarm_nav.core.streams), indexed by the fra
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -55,6 +56,37 @@ def _check_step(robot_id: int, frame: SensorFrame, dt_s: float) -> None:
         raise ValueError(f"frame for robot {frame.robot_id} given to robot {robot_id}")
     if not (math.isfinite(dt_s) and dt_s > 0.0):
         raise ValueError(f"dt_s must be a positive finite number, got {dt_s!r}")
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class Rules:
+    """What an algorithm's mobile robots do, as properties rather than name comparisons.
+
+    relays: D acts on relayed information (False: the floors, D uses no message to navigate);
+    homes: D steers to T on every tick it hears T itself (random_walk_homing);
+    adapts: the behaviour (can or cardinality) follows the locally sensed density (adaptive).
+    """
+
+    relays: bool = True
+    homes: bool = False
+    adapts: bool = False
+
+
+# The built-ins' rules. The floors: D uses no relayed information. random_walk steers by no
+# message at all (the no-information floor); random_walk_homing steers to T while it hears T
+# itself (the no-relaying floor). An algorithm not named here (a plugin reusing these classes)
+# has the default rules: it relays, and behaves as itself throughout.
+RULES: dict[str, Rules] = {
+    "random_walk": Rules(relays=False),
+    "random_walk_homing": Rules(relays=False, homes=True),
+    "adaptive": Rules(adapts=True),
+}
+FLOORS = tuple(name for name, rules in RULES.items() if not rules.relays)
+
+
+def rules_of(algorithm: str) -> Rules:
+    """The rules of the algorithm named `algorithm` (RULES, else the defaults)."""
+    return RULES.get(algorithm, Rules())
 
 
 def _cardinality_or_none(cardinality: int) -> int | None:
@@ -134,9 +166,11 @@ class _MobileController:
         streams: RobotStreams,
         limits: RobotPhysicsParams,
         proximity_angles_deg: Sequence[float],
+        rules: Rules | None = None,
     ) -> None:
         self.robot_id = robot_id
         self.params = params
+        self.rules = rules_of(params.algorithm) if rules is None else rules
         self.limits = limits
         self._wheels = WheelLimits(limits)
         self.streams = streams
@@ -145,7 +179,7 @@ class _MobileController:
         # other algorithm behaves as itself throughout.
         self.switch: ModeSwitch | None = None
         self.behaviour = params.algorithm
-        if params.algorithm == "adaptive":
+        if self.rules.adapts:
             self.switch = ModeSwitch(params.adaptive_sparse_below, params.adaptive_dense_above,
                                      params.adaptive_window_s, params.adaptive_dwell_s)
             self.behaviour = self.switch.mode
@@ -381,12 +415,6 @@ class _NavMemory:
             self.age_s += dt_s
 
 
-# The floors: D uses no relayed information. random_walk steers by no message at all (the
-# no-information floor); random_walk_homing steers to T while it hears T itself (the
-# no-relaying floor).
-FLOORS = ("random_walk", "random_walk_homing")
-
-
 class SeekerController(_MobileController):
     """D: navigates to T.
 
@@ -427,7 +455,7 @@ class SeekerController(_MobileController):
         self.chosen = None
         heard = on_air(frame.receptions)
         params = self.params
-        if params.algorithm not in FLOORS:
+        if self.rules.relays:
             if self.switch is not None:
                 self._sense_density(heard, dt_s)
             fresh = self.relay.update(heard, dt_s)
@@ -439,7 +467,7 @@ class SeekerController(_MobileController):
         goal_mode = "navigate" if self.chosen is not None else "recall"
         goal = self.memory.goal(params.nav_memory_s, params.nav_arrive_m)
         self.target_id = self.memory.sender_id if goal is not None else None
-        if params.algorithm == "random_walk_homing":
+        if self.rules.homes:
             # The memory is never filled in the floors (goal is None): T heard this tick, and
             # only T, is a goal.
             t = next((r for r in heard if r.payload.role == Role.T), None)
