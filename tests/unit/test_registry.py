@@ -10,6 +10,7 @@ from importlib import metadata
 from pathlib import Path
 
 import pytest
+import yaml
 
 from swarm_nav.controllers import ALGORITHMS, make_controller, registry
 from swarm_nav.controllers.builtin import BUILTINS
@@ -112,6 +113,10 @@ def test_a_plugin_is_built_through_the_same_path(tmp_path: Path, monkeypatch) ->
     assert experiment.controller_params("tiny").plugin_params == '{"k":5}'
     assert experiment.resolved["plugins"] == {"tiny": {"k": 5}}
     assert experiment.controller_params("can").plugin_params == ""
+    # What DIR/config.yaml holds loads back to the same resolved config (what --resume checks).
+    saved = tmp_path / "config.yaml"
+    saved.write_text(yaml.safe_dump(experiment.resolved))
+    assert load_experiment(saved).resolved == experiment.resolved
     with pytest.raises(ConfigError, match=r"plugins\.tiny\.j: unknown key; allowed: k.*"
                                           r"tiny_swarm_plugin"):
         load_experiment(None, ["algorithms=[can, tiny]", "plugins.tiny.j=5"])
