@@ -145,6 +145,24 @@ FORGE_TICK = 3
 LIMIT_TICKS = 12
 
 
+def fake_pair(ros_context, name: str):
+    """A node of this process that plays robots 0 and 1 of PAIR: its executor, and per robot a
+    /swarm/tx writer (one per robot, as real robots have: the world counts them at start-up)
+    and a cmd_vel writer."""
+    from geometry_msgs.msg import TwistStamped
+    from swarm_nav_msgs.msg import NavMessage
+
+    from swarm_nav.nodes.qos import DATA_QOS
+
+    node = rclpy.create_node(name, context=ros_context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    tx = {rid: node.create_publisher(NavMessage, "/swarm/tx", DATA_QOS) for rid in (0, 1)}
+    cmd = {rid: node.create_publisher(TwistStamped, f"/robot_{rid:02d}/cmd_vel", DATA_QOS)
+           for rid in (0, 1)}
+    return node, executor, tx, cmd
+
+
 def test_forged_tx_and_cmd_vel_are_dropped_and_counted(ros_env, ros_context,
                                                        tmp_path: Path) -> None:
     """The test process answers the world's frames as robots 0 and 1 would (standing still).
@@ -154,7 +172,6 @@ def test_forged_tx_and_cmd_vel_are_dropped_and_counted(ros_env, ros_context,
     NaN one, a future one and one stamped between two ticks (driving forward), and holds back
     robot 1's real command until the world sends the frame again. Each is dropped, for its own
     reason, and the badly stamped command never moves the robot."""
-    from geometry_msgs.msg import TwistStamped
     from ros_peer import PERIOD_NS, forged_cmd, forged_tx, nav, twist
     from swarm_nav_msgs.msg import NavMessage, SensorFrame, WorldState
 
@@ -163,15 +180,9 @@ def test_forged_tx_and_cmd_vel_are_dropped_and_counted(ros_env, ros_context,
     roster_file = tmp_path / "pair.yaml"
     roster_file.write_text(yaml.safe_dump(PAIR))
     result_file = tmp_path / "world.json"
-    node = rclpy.create_node("fake_robots", context=ros_context)
-    executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
-    # One /swarm/tx writer per robot, as real robots have: the world counts them at start-up.
     # DDS keeps one writer's messages in order, so the forged ones reach the world before
     # robot 1's real answer.
-    tx = {rid: node.create_publisher(NavMessage, "/swarm/tx", DATA_QOS) for rid in (0, 1)}
-    cmd = {rid: node.create_publisher(TwistStamped, f"/robot_{rid:02d}/cmd_vel", DATA_QOS)
-           for rid in (0, 1)}
+    node, executor, tx, cmd = fake_pair(ros_context, "fake_robots")
     seen: dict[tuple[int, int], int] = {}
     states: list = []
     forged = forged_tx(FORGE_TICK, 1) + forged_cmd(FORGE_TICK)
@@ -240,7 +251,6 @@ def test_realtime_trial_starts_only_once_every_robot_has_answered(ros_env, ros_c
     the world has sent it its tick-0 frame three times. The world must not step before that
     answer (a robot whose link matched late would otherwise find the others already moving),
     and it runs the trial to its limit after it."""
-    from geometry_msgs.msg import TwistStamped
     from ros_peer import PERIOD_NS, nav, twist
     from swarm_nav_msgs.msg import NavMessage, SensorFrame, WorldState
 
@@ -249,12 +259,7 @@ def test_realtime_trial_starts_only_once_every_robot_has_answered(ros_env, ros_c
     roster_file = tmp_path / "pair.yaml"
     roster_file.write_text(yaml.safe_dump(PAIR))
     result_file = tmp_path / "world.json"
-    node = rclpy.create_node("late_robots", context=ros_context)
-    executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
-    tx = {rid: node.create_publisher(NavMessage, "/swarm/tx", DATA_QOS) for rid in (0, 1)}
-    cmd = {rid: node.create_publisher(TwistStamped, f"/robot_{rid:02d}/cmd_vel", DATA_QOS)
-           for rid in (0, 1)}
+    node, executor, tx, cmd = fake_pair(ros_context, "late_robots")
     frames_of_1: list[int] = []
     answered_1 = {"at_state": None}
     states: list[int] = []

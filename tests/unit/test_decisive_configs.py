@@ -9,7 +9,6 @@ a new design is a new, named config (and a new row below)."""
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import math
 import re
 import shlex
@@ -19,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
+import runexp
 
 from swarm_nav.core.params import ControllerParams
 from swarm_nav.experiment.config import load_experiment
@@ -194,14 +194,7 @@ def test_the_doc_pins_the_ablation_through_the_bench() -> None:
     assert f"bench/can_ablation.py --config {rel(name)}" in (DECISIVE / name).read_text()
 
 
-def _run_experiment_module():
-    spec = importlib.util.spec_from_file_location("run_experiment", REPO / "run_experiment.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-RUN_EXPERIMENT = _run_experiment_module()
+RUN_EXPERIMENT = runexp.load()
 
 
 def argv_of(words: list[str]) -> list[str]:

@@ -6,7 +6,6 @@ themselves from drifting."""
 
 from __future__ import annotations
 
-import importlib.util
 import re
 import shlex
 import subprocess
@@ -14,6 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import runexp
 
 from swarm_nav.experiment.config import load_experiment
 from swarm_nav.tools.cli import build_parser
@@ -24,14 +24,7 @@ DOCS = [REPO / "README.md", REPO / "docs" / "tools.md"]
 PLACEHOLDER_CONFIGS = {"my_study.yaml", "study.yaml"}
 
 
-def _run_experiment_module():
-    spec = importlib.util.spec_from_file_location("run_experiment", REPO / "run_experiment.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-RUN_EXPERIMENT = _run_experiment_module()
+RUN_EXPERIMENT = runexp.load()
 
 
 def code_blocks(path: Path) -> list[str]:

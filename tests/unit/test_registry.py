@@ -132,16 +132,16 @@ def test_a_config_without_plugin_parameters_resolves_as_before() -> None:
 
 
 def test_plugins_section_for_an_algorithm_not_listed_exits_2(tmp_path: Path) -> None:
-    config = tmp_path / "exp.yaml"
-    config.write_text("algorithms: [can]\nplugins: {cardinality: {gain: 1}}\n")
-    done = subprocess.run([sys.executable, str(REPO / "run_experiment.py"), "--config",
-                           str(config), "--check"], cwd=tmp_path, capture_output=True,
-                          text=True, timeout=120)
+    def check(text: str) -> subprocess.CompletedProcess:
+        config = tmp_path / "exp.yaml"
+        config.write_text(text)
+        return subprocess.run([sys.executable, str(REPO / "run_experiment.py"), "--config",
+                               str(config), "--check"], cwd=tmp_path, capture_output=True,
+                              text=True, timeout=120)
+
+    done = check("algorithms: [can]\nplugins: {cardinality: {gain: 1}}\n")
     assert done.returncode == 2, done.stderr
     assert "plugins.cardinality" in done.stderr
-    config.write_text("algorithms: [can, no_such_algorithm]\n")
-    done = subprocess.run([sys.executable, str(REPO / "run_experiment.py"), "--config",
-                           str(config), "--check"], cwd=tmp_path, capture_output=True,
-                          text=True, timeout=120)
+    done = check("algorithms: [can, no_such_algorithm]\n")
     assert done.returncode == 2, done.stderr
     assert "unknown algorithm 'no_such_algorithm'" in done.stderr
