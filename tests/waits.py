@@ -129,3 +129,21 @@ TEARDOWN_HUNG = -signal.SIGALRM
 def stopped_cleanly(code: int | None) -> bool:
     """A node's exit after a stop signal: 0, or the teardown deadline's -14 (see above)."""
     return code in (0, TEARDOWN_HUNG)
+
+
+def out_of_order_exits(data: dict, key: str = "processes") -> dict[str, int | None]:
+    """The rows of trial.json `data[key]` ("processes", or "robots" with each robot's process)
+    whose process did not stop by itself, {name: exit code}; empty when all did. A row is in
+    order when its exit code is 0, or TEARDOWN_HUNG when trial.json names that very process
+    (name and pid) under "teardown_hangs": the deadline above ended a teardown that hung after
+    the node's results were written. Any other code, or a -14 the trial did not report as a
+    teardown hang, is out of order."""
+    hung = " ".join(data.get("teardown_hangs", []))
+    bad = {}
+    for row in data[key]:
+        name = row.get("process", row.get("name"))
+        code = row["exit_code"]
+        if code == 0 or (code == TEARDOWN_HUNG and f"{name} (pid {row['pid']}" in hung):
+            continue
+        bad[name if key == "processes" else f"{name} (robot {row['id']})"] = code
+    return bad

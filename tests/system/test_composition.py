@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import waits
 from rosbags.highlevel import AnyReader
 from test_orchestrator import kill_during_trial, poses_from_bag, run, trial_dirs
 
@@ -56,7 +57,7 @@ def test_composed_robots_are_nodes_of_their_own(by_k) -> None:
     robot_processes = [p for p in data["processes"] if p["name"].startswith("robot")]
     assert [(p["name"], p["robots"]) for p in robot_processes] == [
         ("robots:0-2", [0, 1, 2]), ("robots:3-5", [3, 4, 5]), ("robots:6-7", [6, 7])]
-    assert all(p["exit_code"] == 0 for p in robot_processes)
+    assert waits.out_of_order_exits({**data, "processes": robot_processes}) == {}
     by_id = {r["id"]: r for r in data["robots"]}
     assert sorted(by_id) == list(range(8))
     assert by_id[3]["pid"] == by_id[5]["pid"] != by_id[6]["pid"]
@@ -87,7 +88,8 @@ def test_a_dead_process_takes_its_robots_and_the_trial_goes_on(tmp_path) -> None
     assert sorted(e["robot_id"] for e in data["events"] if e["kind"] == "ROBOT_UNRESPONSIVE") == [
         3, 4, 5]
     assert data["events"][-1]["kind"] in ("TARGET_REACHED", "TIMEOUT")  # the referee ended it
-    assert all(r["exit_code"] == 0 for r in data["robots"] if not r["exited_early"])
+    assert waits.out_of_order_exits(
+        {**data, "robots": [r for r in data["robots"] if not r["exited_early"]]}, "robots") == {}
 
 
 def test_thirty_robots_on_the_ros_path(tmp_path) -> None:

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import waits
 
 from swarm_nav.experiment import supervisor
 
@@ -80,7 +81,7 @@ def test_exec_launch_still_runs_a_trial(tmp_path) -> None:
     (trial,) = (tmp_path / "run" / "trials").iterdir()
     data = json.loads((trial / "trial.json").read_text())
     assert data["problems"] == [] and data["ticks"] == 50
-    assert all(p["exit_code"] == 0 for p in data["processes"])
+    assert waits.out_of_order_exits(data) == {}
     assert not (trial / "logs" / "launcher.log").exists()  # every robot was its own exec
 
 

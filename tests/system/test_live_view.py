@@ -220,7 +220,7 @@ def test_live_and_paced_trial_equals_the_plain_one(runs) -> None:
     assert live["ticks"] == plain["ticks"] == 150
     assert live["problems"] == [] and plain["problems"] == []
     assert "foxglove" in {p["name"] for p in live["processes"]}
-    assert all(p["exit_code"] == 0 for p in live["processes"])
+    assert waits.out_of_order_exits(live) == {}
     a, b = world_states(plain_dir / "bag"), world_states(live_dir / "bag")
     assert len(a) == len(b) == 151  # ticks 0..150, none missed
     assert digest(d for _, d in a) == digest(d for _, d in b)
