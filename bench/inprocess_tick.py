@@ -1,14 +1,23 @@
-"""CPU time of one in-process trial tick (world + every controller + validation), per robot count.
+"""CPU time of one in-process trial tick (world + every controller + validation), per robot count,
+against the Chipmunk substeps of the same ticks.
 
     python bench/inprocess_tick.py [--ticks 2000] [--rounds 5] [--robots 6 12 24]
-                                   [--repeats 1] [--against OTHER_CHECKOUT]
+                                   [--repeats 1] [--layout paper|large] [--against CHECKOUT]
+                                   [--parts]
 
 Runs experiment.inprocess.run_trial (no tap: what a sweep's in-process trial costs) on a
-paper_fig4 spec (cardinality, arrangement 0, repeat 0) of each population, for at most --ticks
-ticks, and prints the median over --rounds of process_time per tick: CPU time, so a busy
-machine skews it less than wall time. 24 robots is beyond paper_fig4: its arena is widened to
-keep the paper's density. Issue 11's target: 0.2 ms per tick at 12 robots (500x real time at a
-0.1 s tick). swarm_nav comes from the checkout this script lives in, whatever is installed.
+cardinality spec (arrangement 0, repeat 0) of each population, for at most --ticks ticks, and
+prints the median over --rounds of:
+- tick: process_time per tick (CPU time, so a busy machine skews it less than wall time);
+- physics: the CPU time of pymunk's substeps (the Chipmunk steps of ArenaPhysics.advance, timed
+  with thread_time around its substep loop in the same run; the timer's two calls, about 2 us a
+  tick on this machine, count in the tick, not in the physics);
+- tick / physics: issue 26's target ratio (at most 2.5 at 12 robots, 2 at 48);
+- RTF: simulated time over wall time of the same run.
+Layouts: `paper` (default) is config/paper_fig4.yaml, lattice placement, its arena widened past
+12 robots to keep the paper's density (2.53 m per 12 robots); `large` is bench/large_swarms.py's
+(the default config, 2 m per 12 robots, lattice placement). swarm_nav comes from the checkout
+this script lives in, whatever is installed.
 
 --repeats R runs R repeats (seeds) of the spec in each round and divides their CPU time by their
 ticks: a change that alters the trajectories (e.g. the random streams) alters what one trial
@@ -16,12 +25,21 @@ costs, and averaging over seeds keeps that apart from the cost of the code.
 
 --against loads a second checkout's swarm_nav (e.g. an export of main) into the same process
 and alternates the two round by round, so both see the same machine load; it prints both
-medians and the median of the per-round ratios (this checkout / the other).
+medians and the median of the per-round ratios (this checkout / the other) and its inverse,
+the speed-up.
+
+--parts prints where this checkout's tick goes, after the rounds: one more run with the main
+methods of the world, the medium, the sensors, the bus and the controllers wrapped in timers
+(inclusive wall times per tick, perf_counter; the wrappers themselves cost about 0.3 us a
+call, so the parts add up to a little more than the unwrapped tick), and the garbage
+collector's share.
 """
 
 from __future__ import annotations
 
 import argparse
+import collections
+import gc
 import importlib
 import math
 import statistics
@@ -40,30 +58,142 @@ class Runner:
             del sys.modules[name]
         sys.path.insert(0, str(root))
         try:
-            config = importlib.import_module("swarm_nav.experiment.config")
-            sweep = importlib.import_module("swarm_nav.experiment.sweep")
-            inprocess = importlib.import_module("swarm_nav.experiment.inprocess")
+            self.modules = {name: importlib.import_module(f"swarm_nav.{name}") for name in (
+                "experiment.config", "experiment.sweep", "experiment.inprocess",
+                "world.physics", "world.world", "world.medium", "world.proximity",
+                "world.crowding", "world.referee", "controllers.robots", "core.validation")}
         finally:
             sys.path.remove(str(root))
         self.root = root
-        self._load, self._specs, self._run = (
-            config.load_experiment, sweep.trial_specs, inprocess.run_trial)
+        self._load = self.modules["experiment.config"].load_experiment
+        self._specs = self.modules["experiment.sweep"].trial_specs
+        self._run = self.modules["experiment.inprocess"].run_trial
+        self.physics_ns = 0
+        self._time_physics(self.modules["world.physics"].ArenaPhysics)
 
-    def specs_for(self, population: int, repeats: int = 1) -> list:
-        # The paper_fig4 arena holds 12 robots at its density; scale its area with the count.
-        side = 2.53 * math.sqrt(max(population, 12) / 12)
-        experiment = self._load(self.root / "config" / "paper_fig4.yaml", [
+    def _time_physics(self, physics) -> None:
+        """ArenaPhysics.advance with its substep loop timed (the same calls, in the same order:
+        both checkouts' advance() is the loop over self._substep, then self._read_state())."""
+        clock = time.thread_time_ns
+        runner = self
+
+        def advance(self) -> None:
+            substep, dt = self._substep, self._dt
+            started = clock()
+            for _ in range(self._substeps):
+                substep(dt)
+            runner.physics_ns += clock() - started
+            self._read_state()
+
+        physics.advance = advance
+
+    def specs_for(self, population: int, repeats: int = 1, layout: str = "paper") -> list:
+        if layout == "paper":
+            # The paper_fig4 arena holds 12 robots at its density; scale its area with the count.
+            config = self.root / "config" / "paper_fig4.yaml"
+            side = 2.53 * math.sqrt(max(population, 12) / 12)
+        else:  # bench/large_swarms.py's: the default config, 2 m per 12 robots
+            config, side = None, 2.0 * math.sqrt(population / 12)
+        experiment = self._load(config, [
             f"populations=[{population}]", "algorithms=[cardinality]", f"repeats={repeats}",
-            f"arena.side_m={side:.3f}", "placement.max_arrangements=1"])
+            f"arena.side_m={side:.3f}", "placement.mode=lattice", "placement.max_arrangements=1",
+            "runtime.backend=inprocess"])
         return self._specs(experiment)[:repeats]
 
-    def tick_cpu_ms(self, specs, ticks: int) -> float:
+    def measure(self, specs, ticks: int) -> dict:
+        """CPU ms per tick, physics CPU ms per tick and the real-time factor of one round."""
+        self.physics_ns = 0
+        wall = time.perf_counter()
         started = time.process_time()
-        total = 0
+        total, sim = 0, 0.0
         for spec in specs:
-            total += self._run(spec.world, spec.controller, spec.roster, spec.seed,
-                               max_ticks=ticks).ticks
-        return 1e3 * (time.process_time() - started) / total
+            result = self._run(spec.world, spec.controller, spec.roster, spec.seed,
+                               max_ticks=ticks)
+            total += result.ticks
+            sim += result.sim_time_s
+        cpu = time.process_time() - started
+        wall = time.perf_counter() - wall
+        return {"tick_ms": 1e3 * cpu / total, "physics_ms": 1e-6 * self.physics_ns / total,
+                "rtf": sim / wall}
+
+    def parts(self, specs, ticks: int) -> tuple[dict, dict, int, float]:
+        """Inclusive CPU per tick (us) of the tick's main parts, from one more wrapped run."""
+        m = self.modules
+        acc: collections.Counter = collections.Counter()
+        calls: collections.Counter = collections.Counter()
+        clock = time.perf_counter_ns  # cheap; thread_time costs 1 us a call here
+        undo = []
+        labels = []
+
+        def wrap(owner, name: str, label: str) -> None:
+            raw = owner.__dict__.get(name) if isinstance(owner, type) else None
+            if isinstance(owner, type) and raw is None:
+                return  # not in this checkout
+            if not isinstance(owner, type) and not hasattr(owner, name):
+                return
+            fn = getattr(owner, name)
+
+            def timed(*args, **kwargs):
+                started = clock()
+                try:
+                    return fn(*args, **kwargs)
+                finally:
+                    acc[label] += clock() - started
+                    calls[label] += 1
+
+            labels.append(label)
+            undo.append((owner, name, raw if raw is not None else fn))
+            setattr(owner, name, staticmethod(timed) if isinstance(raw, staticmethod) else timed)
+
+        world, physics = m["world.world"].World, m["world.physics"].ArenaPhysics
+        for owner, name, label in (
+            (world, "advance", "world.advance (all of the world's step)"),
+            (physics, "drive", "  physics.drive (set the twists)"),
+            (physics, "_read_state", "  physics read-back"),
+            (world, "_geometry", "  geometry"),
+            (m["world.crowding"].CrowdingMeter, "observe_contacts", "  crowding contacts"),
+            (m["world.medium"].IrMedium, "deliver", "  medium.deliver"),
+            (m["world.medium"].IrMedium, "_package", "    receptions built"),
+            (world, "_make_frames", "  frames (rays, crowding, SensorFrames)"),
+            (m["world.proximity"].ProximitySensors, "read_with_sources", "    proximity rays"),
+            (m["world.crowding"].CrowdingMeter, "observe_frame", "    crowding frame"),
+            (m["world.referee"].Referee, "judge", "  referee"),
+            (world, "sense", "world.sense"),
+            (world, "unwrapped_poses", "poses kept"),
+            (m["experiment.inprocess"], "_replies", "bus and controllers"),
+            (m["experiment.inprocess"], "sanitize_frames", "  validation (sanitize_frames)"),
+            (m["controllers.robots"].ForagerController, "step", "  controllers F"),
+            (m["controllers.robots"].SeekerController, "step", "  controllers D"),
+            (m["controllers.robots"].TargetController, "step", "  controllers T"),
+        ):
+            wrap(owner, name, label)
+        gc_ns = [0, 0]
+
+        def on_gc(phase, info):
+            if phase == "start":
+                gc_ns[1] = time.perf_counter_ns()
+            else:
+                gc_ns[0] += time.perf_counter_ns() - gc_ns[1]
+
+        gc.callbacks.append(on_gc)
+        self.physics_ns = 0
+        try:
+            started = time.process_time()
+            total = sum(self._run(s.world, s.controller, s.roster, s.seed, max_ticks=ticks).ticks
+                        for s in specs)
+            cpu = time.process_time() - started
+        finally:
+            gc.callbacks.remove(on_gc)
+            for owner, name, raw in reversed(undo):
+                setattr(owner, name, raw)
+        acc["  physics substeps (Chipmunk)"] = self.physics_ns
+        drive = "  physics.drive (set the twists)"
+        labels.insert(labels.index(drive) + 1 if drive in labels else len(labels),
+                      "  physics substeps (Chipmunk)")
+        per_tick = {k: acc[k] / total / 1e3 for k in labels}
+        counts = {k: v / total for k, v in calls.items()}
+        per_tick["garbage collector"] = gc_ns[0] / total / 1e3
+        return per_tick, counts, total, 1e6 * cpu / total
 
 
 def main() -> None:
@@ -72,29 +202,46 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--robots", type=int, nargs="+", default=[6, 12, 24])
     parser.add_argument("--repeats", type=int, default=1, help="seeds per round (see above)")
+    parser.add_argument("--layout", choices=("paper", "large"), default="paper")
     parser.add_argument("--against", type=Path, help="another checkout to alternate with")
+    parser.add_argument("--parts", action="store_true", help="where this checkout's tick goes")
     args = parser.parse_args()
     runners = [Runner(ROOT)]
     if args.against is not None:
         runners.append(Runner(args.against.resolve()))
     for population in args.robots:
-        specs = [runner.specs_for(population, args.repeats) for runner in runners]
-        samples: list[list[float]] = [[] for _ in runners]
+        specs = [runner.specs_for(population, args.repeats, args.layout) for runner in runners]
+        samples: list[list[dict]] = [[] for _ in runners]
         for runner, spec in zip(runners, specs, strict=True):
-            runner.tick_cpu_ms(spec[:1], 50)  # warm-up: caches, lazy initialisation
+            runner.measure(spec[:1], 50)  # warm-up: caches, lazy initialisation
         for k in range(args.rounds):
             # Alternate which goes first, so neither always runs right after the other.
             order = range(len(runners)) if k % 2 == 0 else reversed(range(len(runners)))
             for i in order:
-                samples[i].append(runners[i].tick_cpu_ms(specs[i], args.ticks))
-        for runner, times in zip(runners, samples, strict=True):
-            print(f"{population:3d} robots: {statistics.median(times):.4f} ms CPU/tick "
-                  f"(median of {args.rounds}; min {min(times):.4f}, max {max(times):.4f}) "
+                samples[i].append(runners[i].measure(specs[i], args.ticks))
+        for runner, rounds in zip(runners, samples, strict=True):
+            tick = [r["tick_ms"] for r in rounds]
+            physics = statistics.median(r["physics_ms"] for r in rounds)
+            ratio = statistics.median(r["tick_ms"] / r["physics_ms"] for r in rounds)
+            rtf = statistics.median(r["rtf"] for r in rounds)
+            print(f"{population:4d} robots: tick {statistics.median(tick):.4f} ms CPU "
+                  f"(median of {args.rounds}; min {min(tick):.4f}, max {max(tick):.4f}), "
+                  f"physics {physics:.4f} ms, tick / physics {ratio:.2f}, RTF {rtf:.1f}x  "
                   f"{runner.root}", flush=True)
         if len(runners) == 2:
-            ratios = [a / b for a, b in zip(*samples, strict=True)]
-            print(f"{population:3d} robots: this / other = {statistics.median(ratios):.3f} "
-                  f"(median of {args.rounds} rounds)", flush=True)
+            ratios = [a["tick_ms"] / b["tick_ms"] for a, b in zip(*samples, strict=True)]
+            rtfs = [a["rtf"] / b["rtf"] for a, b in zip(*samples, strict=True)]
+            print(f"{population:4d} robots: tick this / other = {statistics.median(ratios):.3f}"
+                  f" (speed-up {1 / statistics.median(ratios):.2f}x), RTF this / other = "
+                  f"{statistics.median(rtfs):.2f} (medians of {args.rounds} rounds)", flush=True)
+        if args.parts:
+            per_tick, counts, ticks, tick_us = runners[0].parts(specs[0], args.ticks)
+            print(f"{population:4d} robots, where the tick goes ({ticks} ticks, wrapped run; "
+                  f"us per tick, inclusive; calls per tick):")
+            for label, us in per_tick.items():
+                calls = f"  x{counts[label]:.1f}" if label in counts else ""
+                print(f"      {label:44s} {us:8.1f}{calls}")
+            print(f"      {'(the whole wrapped tick)':44s} {tick_us:8.1f}", flush=True)
 
 
 if __name__ == "__main__":

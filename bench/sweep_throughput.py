@@ -1,6 +1,7 @@
 """Sweep throughput: trials per minute of one sweep, on each way of running it.
 
     python bench/sweep_throughput.py [--trials 200] [--modes processes-1 processes-2 ...]
+                                     [--against CHECKOUT] [--rounds 1]
                                      [--out bench/sweep_results.json]
 
 The sweep: populations 6 to 12, the default 2 m arena, can and cardinality, random placements
@@ -13,6 +14,10 @@ plots included). Modes:
 - cluster-local-2: the in-process backend on `--cluster local:2` (two Dask worker processes).
 Also the in-process runner's real-time factor at 12 robots (one trial, median of 5 repeats)
 and a profile of where its time goes (cProfile, top functions by own time).
+--against runs every mode a second time with another checkout's run_experiment.py and
+swarm_nav (e.g. an export of main), alternating the two --rounds times (which goes first
+alternates too), and prints each mode's median trials per minute of both and the median of the
+per-round ratios (this checkout / the other): both see the same machine load.
 Nothing here asserts: it prints numbers and adds them to --out (one entry per invocation).
 """
 
@@ -56,14 +61,16 @@ def sweep_overrides(trials: int) -> list[str]:
             "placement.arrangements=all", "timing.time_limit_s=600", "name=throughput"]
 
 
-def run_mode(mode: str, overrides: list[str], work: Path) -> dict:
+def run_mode(mode: str, overrides: list[str], work: Path, checkout: Path = REPO) -> dict:
     out = work / mode
-    argv = [sys.executable, str(REPO / "run_experiment.py"), "--out", str(out), "--quiet",
+    argv = [sys.executable, str(checkout / "run_experiment.py"), "--out", str(out), "--quiet",
             "--no-record", "--no-plots", *MODES[mode]]
     for item in overrides:
         argv += ["--set", item]
+    # The checkout's own swarm_nav in the command and its workers, whatever is installed.
+    env = {**os.environ, "PYTHONPATH": str(checkout)}
     started = time.monotonic()
-    done = subprocess.run(argv, cwd=REPO, capture_output=True, text=True)
+    done = subprocess.run(argv, cwd=checkout, capture_output=True, text=True, env=env)
     wall = time.monotonic() - started
     if done.returncode != 0:
         return {"mode": mode, "error": done.stderr[-2000:]}
@@ -100,8 +107,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--trials", type=int, default=200)
     parser.add_argument("--modes", nargs="+", default=list(MODES), choices=list(MODES))
+    parser.add_argument("--against", type=Path, help="another checkout to alternate with")
+    parser.add_argument("--rounds", type=int, default=1, help="runs of each mode (and checkout)")
     parser.add_argument("--out", type=Path, default=REPO / "bench" / "sweep_results.json")
     args = parser.parse_args()
+    checkouts = [REPO] if args.against is None else [REPO, args.against.resolve()]
     # Read --out before the sweep, not after it: an unreadable file then costs nothing measured.
     earlier = earlier_invocations(args.out)
     overrides = sweep_overrides(args.trials)
@@ -109,11 +119,17 @@ def main() -> int:
     started_utc = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     print(f"sweep: {overrides}; load average at start {load:.1f} on {os.cpu_count()} cores")
     results = []
+    against: list[dict] = []
     with tempfile.TemporaryDirectory(prefix="swarm_nav-throughput-") as tmp:
         for mode in args.modes:
-            row = run_mode(mode, overrides, Path(tmp))
-            results.append(row)
-            print(json.dumps(row), flush=True)
+            for k in range(args.rounds):
+                order = checkouts if k % 2 == 0 else checkouts[::-1]
+                for checkout in order:
+                    work = Path(tmp) / f"{len(results) + len(against)}"
+                    row = run_mode(mode, overrides, work, checkout)
+                    row["checkout"], row["round"] = str(checkout), k
+                    (results if checkout == REPO else against).append(row)
+                    print(json.dumps(row), flush=True)
     rtf = inprocess_rtf_12()
     print(f"in-process RTF at 12 robots: {rtf['rtf_median']}x [{rtf['rtf_min']}, "
           f"{rtf['rtf_max']}] over {rtf['ticks']} ticks ({rtf['outcome']}); target 500x")
@@ -125,8 +141,21 @@ def main() -> int:
             continue
         print(f"{row['mode']:<16} {row['trials']:>6} {row['wall_s']:>8} "
               f"{row['trials_per_min']:>10} {row['sim_s_per_wall_s']:>14}")
+    if against:
+        print(f"against {args.against}: trials per minute, medians of {args.rounds} rounds")
+        for mode in args.modes:
+            ours = [r for r in results if r["mode"] == mode and "error" not in r]
+            theirs = [r for r in against if r["mode"] == mode and "error" not in r]
+            ratios = [a["trials_per_min"] / b["trials_per_min"] for a in ours for b in theirs
+                      if a["round"] == b["round"]]
+            if ours and theirs and ratios:
+                print(f"{mode:<16} this {statistics.median(r['trials_per_min'] for r in ours)}"
+                      f" other {statistics.median(r['trials_per_min'] for r in theirs)}"
+                      f" this / other {statistics.median(ratios):.2f}")
     record = {"measured_utc": started_utc, "overrides": overrides, "load_average_start": load,
               "modes": results, "inprocess_rtf_12": rtf}
+    if against:
+        record["against"] = {"checkout": str(args.against), "modes": against}
     args.out.write_text(json.dumps({"invocations": [*earlier, record]}, indent=2))
     return 0
 
