@@ -2,6 +2,15 @@
 
 Pure Python (stdlib only). These mirror the swarm_nav_msgs messages field for field, so the
 adapters in swarm_nav/nodes convert one into the other without any logic.
+
+Every type is immutable: a robot cannot change a message another robot also holds (the world
+hands one payload object to each of its receivers). The messages of a tick (NavPayload,
+Reception, SensorFrame, VelocityCommand, ControlOutput) are NamedTuples, the rest frozen
+slotted dataclasses: an in-process tick builds several of the first kind per robot, and a
+NamedTuple costs about a third of a frozen dataclass to build (0.30 against 0.84 us for five
+fields, measured here) and as little to read. Replace a field with `._replace(...)`. Being
+tuples, they also compare equal to a tuple of the same values (and so to another of these
+types with the same values); nothing here compares messages of different types.
 """
 
 from __future__ import annotations
@@ -9,6 +18,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 # A robot that has not yet heard the chain carries no cardinality.
 CARDINALITY_UNKNOWN = 65535
@@ -49,8 +59,7 @@ class Role(enum.IntEnum):
         return cls(int(value))
 
 
-@dataclass(frozen=True, slots=True)
-class NavPayload:
+class NavPayload(NamedTuple):
     """What one robot transmits over the IR range-and-bearing link in one control tick."""
 
     sender_id: int
@@ -63,8 +72,7 @@ class NavPayload:
     behaviour: int = Behaviour.FIXED  # a Behaviour value: informational, for the bag
 
 
-@dataclass(frozen=True, slots=True)
-class Reception:
+class Reception(NamedTuple):
     """A NavPayload as heard by a receiver, with the range and bearing the IR board measured."""
 
     payload: NavPayload
@@ -72,8 +80,7 @@ class Reception:
     bearing_rad: float  # in the receiver's body frame, counter-clockwise from its heading
 
 
-@dataclass(frozen=True, slots=True)
-class SensorFrame:
+class SensorFrame(NamedTuple):
     """Everything a robot senses at the start of one tick."""
 
     robot_id: int
@@ -83,8 +90,7 @@ class SensorFrame:
     receptions: tuple[Reception, ...] = ()  # sorted by sender id
 
 
-@dataclass(frozen=True, slots=True)
-class VelocityCommand:
+class VelocityCommand(NamedTuple):
     """Body-frame velocity, as in geometry_msgs/Twist (linear.x, angular.z)."""
 
     linear_mps: float = 0.0
@@ -94,8 +100,7 @@ class VelocityCommand:
 STOP = VelocityCommand(0.0, 0.0)
 
 
-@dataclass(frozen=True, slots=True)
-class ControlOutput:
+class ControlOutput(NamedTuple):
     """One controller step's result: what to drive and what to transmit for this tick."""
 
     command: VelocityCommand

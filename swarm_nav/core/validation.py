@@ -11,7 +11,6 @@ message is judged the same way with or without middleware.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import numbers
 from collections.abc import Collection, Iterable, Mapping
@@ -256,7 +255,7 @@ def sanitize_frame(
     kept = list(_admitted(frame.receptions, frame.robot_id, counter, roster))
     if len(kept) == len(frame.receptions):
         return frame
-    return dataclasses.replace(frame, receptions=tuple(kept))
+    return frame._replace(receptions=tuple(kept))
 
 
 def _admitted(
@@ -319,6 +318,6 @@ def sanitize_frames(
                         continue
                 kept.append(reception)
             if len(kept) != len(receptions):
-                frame = dataclasses.replace(frame, receptions=tuple(kept))
+                frame = frame._replace(receptions=tuple(kept))
         out[rid] = frame
     return out

@@ -84,6 +84,8 @@ def canon(value):
     if dataclasses.is_dataclass(value):
         return (type(value).__name__, tuple(
             canon(getattr(value, f.name)) for f in dataclasses.fields(value)))
+    if isinstance(value, tuple) and hasattr(type(value), "_fields"):  # a NamedTuple message
+        return (type(value).__name__, tuple(canon(getattr(value, f)) for f in value._fields))
     if isinstance(value, float):
         return ("float", struct.pack("<d", value))
     if isinstance(value, (list, tuple, np.ndarray)) or type(value).__name__ == "array":
@@ -153,7 +155,7 @@ def rand_payload(rng: np.random.Generator, valid: bool = True, sender: int | Non
         "behaviour": int(rng.choice([5, 200, 255])),
     }
     field = str(rng.choice(sorted(bad)))
-    return dataclasses.replace(payload, **{field: bad[field]})
+    return payload._replace(**{field: bad[field]})
 
 
 def rand_reception(rng: np.random.Generator, valid: bool = True, sender: int | None = None):
@@ -287,7 +289,7 @@ def test_nav_matches_convert(seed: int) -> None:
     for i in range(SAMPLES):
         payload = rand_payload(rng, valid=rng.random() < 0.5)
         if rng.random() < 0.3:  # distances convert lets through (inf) or not (nan, negative)
-            payload = dataclasses.replace(payload, distance_m=rand_float(rng))
+            payload = payload._replace(distance_m=rand_float(rng))
         stamp = rand_stamp_ns(rng)
         msg = convert.nav_to_msg(payload, Time(sec=stamp // 10**9, nanosec=stamp % 10**9))
         assert_same_cdr(cdr.encode_nav(payload, stamp), msg)
@@ -558,16 +560,15 @@ def test_corrupted_bytes_decode_as_the_reference_or_fail_cleanly(name: str) -> N
 def test_encoding_unrepresentable_values_raises_cdr_error() -> None:
     frame = rand_frame(np.random.default_rng(1), robot_id=2)
     with pytest.raises(CdrError):
-        cdr.encode_sensor_frame(dataclasses.replace(frame, robot_id=70_000), 100_000_000)
+        cdr.encode_sensor_frame(frame._replace(robot_id=70_000), 100_000_000)
     with pytest.raises(CdrError):
-        cdr.encode_sensor_frame(dataclasses.replace(frame, proximity_m=(0.1,) * 7), 100_000_000)
+        cdr.encode_sensor_frame(frame._replace(proximity_m=(0.1,) * 7), 100_000_000)
     with pytest.raises(CdrError):
-        cdr.encode_sensor_frame(dataclasses.replace(frame, tick=2**32), 100_000_000)
+        cdr.encode_sensor_frame(frame._replace(tick=2**32), 100_000_000)
     with pytest.raises(CdrError):
         cdr.encode_clock(2**31 * 10**9)
     with pytest.raises(CdrError):
-        cdr.encode_nav(dataclasses.replace(rand_payload(np.random.default_rng(2)),
-                                           cardinality=-1), 0)
+        cdr.encode_nav(rand_payload(np.random.default_rng(2))._replace(cardinality=-1), 0)
 
 
 def test_padding_mask_finds_the_padding_fast_dds_leaves() -> None:

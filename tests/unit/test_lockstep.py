@@ -58,7 +58,7 @@ def test_a_transmission_from_a_robot_not_on_the_roster_is_dropped_whatever_its_t
 
 def test_a_later_transmission_of_the_same_tick_replaces_the_earlier_one():
     b = barrier()
-    first, second = nav(2, 0), dataclasses.replace(nav(2, 0), cardinality=4)
+    first, second = nav(2, 0), nav(2, 0)._replace(cardinality=4)
     b.offer_transmission(first)
     b.offer_transmission(second)
     assert b.transmissions == {2: second}
