@@ -276,6 +276,26 @@ _INF = math.inf
 # No sender can have this id (a negative id fails the first check), so judging a payload as
 # received by it leaves out only the own-id test.
 _NOBODY = -1
+_BEHAVIOUR_TYPES = (int, Behaviour)
+
+
+def _payload_passes(p: NavPayload) -> bool:
+    """check_reception of a payload's fields as heard by no robot (range and bearing 0) is
+    None. A payload of exact types (what the controllers build: ints, a Role, a float) is
+    judged by one expression of the same tests; anything else, and anything that fails it,
+    by check_reception itself."""
+    sender, card, fresh, tick, dist, behaviour = (
+        p.sender_id, p.cardinality, p.freshness, p.tick, p.distance_m, p.behaviour)
+    if (type(sender) is int and sender >= 0 and type(p.role) is Role
+            and type(tick) is int and tick >= 0 and p.emitting is True
+            and type(card) is int and (0 <= card <= CARDINALITY_MAX
+                                       or card == CARDINALITY_UNKNOWN)
+            and type(fresh) is int and fresh >= 0
+            and type(dist) is float and 0.0 <= dist < _INF
+            and type(behaviour) in _BEHAVIOUR_TYPES and 0 <= behaviour <= BEHAVIOUR_MAX):
+        return True
+    return check_reception(sender, p.role, tick, p.emitting, card, fresh, dist, 0.0, 0.0,
+                           _NOBODY, None, behaviour) is None
 
 
 def sanitize_frames(
@@ -303,10 +323,7 @@ def sanitize_frames(
                 payload = reception.payload
                 ok = verdicts.get(id(payload))
                 if ok is None:
-                    ok = verdicts[id(payload)] = check_reception(
-                        payload.sender_id, payload.role, payload.tick, payload.emitting,
-                        payload.cardinality, payload.freshness, payload.distance_m, 0.0, 0.0,
-                        _NOBODY, None, payload.behaviour) is None
+                    ok = verdicts[id(payload)] = _payload_passes(payload)
                 range_m = reception.range_m
                 bearing = reception.bearing_rad
                 if not (ok and payload.sender_id != own and type(range_m) is float

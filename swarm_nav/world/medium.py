@@ -28,6 +28,9 @@ from swarm_nav.world import irrb
 from swarm_nav.world.geometry import Geometry
 
 _TWO_PI = 2.0 * math.pi
+# A NamedTuple's own __new__ is a Python function around this: the same object, built at less
+# than half the cost (one Reception per delivery, one SensorFrame per robot and tick).
+_new = tuple.__new__
 
 
 def wrap_angle(angle: np.ndarray) -> np.ndarray:
@@ -265,13 +268,16 @@ class IrMedium:
         measured_range: np.ndarray,
         bearing: np.ndarray,
     ) -> Delivery:
+        # The deliveries come by receiver (dense: nonzero() is row-major; sparse: the pairs are
+        # sorted by (i, j); every filter keeps the order), so each receiver's run is one tuple.
+        receptions: dict[int, tuple[Reception, ...]] = {}
         recv_rows = recv.tolist()
-        send_rows = send.tolist()
-        receptions: dict[int, list[Reception]] = {}
-        for r, s, range_m, bearing_rad in zip(
-            recv_rows, send_rows, measured_range.tolist(), bearing.tolist(), strict=True
-        ):
-            receptions.setdefault(robot_ids[r], []).append(
-                Reception(payloads[s], range_m, bearing_rad)
-            )
-        return Delivery({k: tuple(v) for k, v in receptions.items()}, robot_ids, send, recv)
+        run: list[Reception] = []
+        for k, (s, range_m, bearing_rad) in enumerate(
+                zip(send.tolist(), measured_range.tolist(), bearing.tolist(), strict=True)):
+            run.append(_new(Reception, (payloads[s], range_m, bearing_rad)))
+            r = recv_rows[k]
+            if k + 1 == len(recv_rows) or recv_rows[k + 1] != r:
+                receptions[robot_ids[r]] = tuple(run)
+                run = []
+        return Delivery(receptions, robot_ids, send, recv)

@@ -331,13 +331,13 @@ class World:
                                                 len(self._params.proximity.angles_deg))
         readings, clean, wall = self._proximity.read_with_sources(geometry, normals)
         self._crowding.observe_frame(geometry, readings, clean, wall, self._responsive)
-        readings = readings.tolist()
         range_max = self._proximity.range_m
         tick = self._tick
-        heard = delivery.receptions
+        heard = delivery.receptions.get
+        new = tuple.__new__  # SensorFrame's own __new__, without its Python wrapper
         return {
-            rid: SensorFrame(rid, tick, tuple(row), range_max, heard.get(rid, ()))
-            for rid, row in zip(self._ids, readings, strict=True)
+            rid: new(SensorFrame, (rid, tick, tuple(row), range_max, heard(rid, ())))
+            for rid, row in zip(self._ids, readings.tolist(), strict=True)
         }
 
     def _make_snapshot(self) -> WorldSnapshot:
