@@ -9,6 +9,7 @@ on, the same rosbag2 bag (see simbag.py). Nothing here imports rclpy.
 
 from __future__ import annotations
 
+import gc
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -103,6 +104,22 @@ def run_trial(
         for r in roster
     }
     drops = {rid: DropCounter() for rid in controllers}
+    # The set-up's objects (and everything the process held before) stay alive through the
+    # trial: frozen, the collector's full passes do not walk them every few ticks. At 1,000
+    # robots that was 2.3 of 22 ms a tick; below 50 robots a trial triggers none. Unfrozen at
+    # the end, so whatever of them is garbage by then is collected as before. A caller that
+    # froze objects itself keeps its own policy.
+    freeze = gc.get_freeze_count() == 0
+    if freeze:
+        gc.freeze()
+    try:
+        return _run(world, controllers, drops, roster, dt_s, max_ticks, tap, should_stop, hold)
+    finally:
+        if freeze:
+            gc.unfreeze()
+
+
+def _run(world, controllers, drops, roster, dt_s, max_ticks, tap, should_stop, hold):
     robot_ids = world.robot_ids
     poses = [world.unwrapped_poses()]  # headings wrapped at the end, in one call
     frames = world.sense()
