@@ -55,21 +55,18 @@ class WheelLimits:
         """limit_velocity(linear_mps, angular_radps, the limits)."""
         if not (math.isfinite(linear_mps) and math.isfinite(angular_radps)):
             return VelocityCommand(0.0, 0.0)
-        angular = _clamp(angular_radps, self._w_max)
+        # Each value limited to [-limit, limit] by two comparisons, which is what
+        # min(max(value, -limit), limit) gives, to the sign of a zero, without two builtin
+        # calls (every robot limits its command every tick).
+        w_max = self._w_max
+        angular = w_max if angular_radps > w_max else (
+            -w_max if angular_radps < -w_max else angular_radps)
         # max(0.0, room) to the sign of a zero (and 0.0 for NaN) without the builtin call.
         room = self._v_wheel_max - abs(angular) * self._half_axle
-        return VelocityCommand(_clamp(linear_mps, room if room > 0.0 else 0.0), angular)
-
-
-def _clamp(value: float, limit: float) -> float:
-    """value limited to [-limit, limit], limit >= 0: what min(max(value, -limit), limit) gives,
-    to the sign of a zero, with two comparisons instead of two builtin calls (every robot
-    clamps its command every tick)."""
-    if value > limit:
-        return limit
-    if value < -limit:
-        return -limit
-    return value
+        if not room > 0.0:
+            room = 0.0
+        linear = room if linear_mps > room else (-room if linear_mps < -room else linear_mps)
+        return VelocityCommand(linear, angular)
 
 
 def steer_toward(point: Point, cruise_mps: float, heading_gain: float) -> tuple[float, float]:
@@ -96,13 +93,13 @@ def dead_reckon(point: Point, command: VelocityCommand, dt_s: float) -> Point:
     """
     v, w = command.linear_mps, command.angular_radps
     dtheta = w * dt_s
+    c, s = math.cos(dtheta), math.sin(dtheta)
     if abs(dtheta) < 1e-12:
         dx, dy = v * dt_s, 0.0
     else:
         radius = v / w
-        dx, dy = radius * math.sin(dtheta), radius * (1.0 - math.cos(dtheta))
+        dx, dy = radius * s, radius * (1.0 - c)
     px, py = point[0] - dx, point[1] - dy
-    c, s = math.cos(dtheta), math.sin(dtheta)
     return c * px + s * py, -s * px + c * py
 
 
@@ -135,6 +132,7 @@ class ObstacleAvoidance:
             for i, angle in enumerate(self._angles_rad)
             if abs(math.degrees(angle)) <= self.SIDE_DEG
         )
+        self._ray_count = len(self._angles_rad)
         self._threshold_m = threshold_m
         self._turn_speed = turn_speed_radps
         self._cruise = cruise_mps
@@ -158,7 +156,7 @@ class ObstacleAvoidance:
         `ignore[i]` masks ray i (D closing in on T must not avoid T itself). Non-finite readings
         count as clear: a broken sensor must not make a robot spin forever.
         """
-        if len(proximity_m) != len(self._angles_rad):
+        if len(proximity_m) != self._ray_count:
             raise ValueError(
                 f"{len(proximity_m)} proximity readings for {len(self._angles_rad)} sensor angles"
             )
@@ -258,7 +256,9 @@ class RandomWalk:
         if self.phase == self.TURN and self.remaining_s <= TIME_EPS_S:
             self.phase = self.RUN
         if self.phase == self.RUN:
-            if self._next_end(tick, dt_s) == tick:
+            # The clock's next end, drawn on when the tick has passed it.
+            end = self._event_tick if self._event_tick >= tick else self._next_end(tick, dt_s)
+            if end == tick:
                 # This tick is the run's last; the turn starts with the walk's next tick.
                 self._pending_turn = -math.pi + 2.0 * math.pi * self._streams.uniform(
                     self.TURN, self._event)

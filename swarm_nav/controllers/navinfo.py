@@ -161,19 +161,21 @@ class RelayEstimate:
     def update(self, heard: Sequence[Reception], dt_s: float) -> list[Reception]:
         """Apply one tick's on-air receptions. Returns those comparably fresh to the freshness
         the estimate has after the update (what the controllers act on): computed once here."""
-        freshest = max([r.payload.freshness for r in heard]) if heard else None
-        if freshest is not None and (self.status is _UNINFORMED or freshest > self.freshness):
-            fresh = comparably_fresh(heard, freshest, self._window)
-            self.freshness = freshest
-            self.distance_m = min(map(effective_distance, fresh))
-            self.cardinality = cardinality_from_heard(fresh)
-            self.age_s = 0.0
-            self.status = _FRESH
-            return fresh
+        if heard:
+            freshest = max([r.payload.freshness for r in heard])
+            if self.status is _UNINFORMED or freshest > self.freshness:
+                fresh = comparably_fresh(heard, freshest, self._window)
+                self.freshness = freshest
+                self.distance_m = min(map(effective_distance, fresh))
+                self.cardinality = cardinality_from_heard(fresh)
+                self.age_s = 0.0
+                self.status = _FRESH
+                return fresh
+        # (Most ticks most robots hear nothing: nothing to filter then.)
         if self.status in _ON_AIR:
             self.age_s += dt_s
             self.status = _HOLDING
-            fresh = comparably_fresh(heard, self.freshness, self._window)
+            fresh = comparably_fresh(heard, self.freshness, self._window) if heard else []
             if fresh:
                 self.distance_m = min(self.distance_m, min(map(effective_distance, fresh)))
                 self.cardinality = min(self.cardinality, cardinality_from_heard(fresh))
@@ -182,7 +184,7 @@ class RelayEstimate:
                 self.distance_m = math.inf
                 self.cardinality = CARDINALITY_UNKNOWN
             return fresh
-        return comparably_fresh(heard, self.freshness, self._window)
+        return comparably_fresh(heard, self.freshness, self._window) if heard else []
 
     def travel(self, distance_m: float) -> None:
         """Odometry: the robot drove `distance_m` since the last tick; the held distance grows by

@@ -144,11 +144,10 @@ class _MobileController:
         # adaptive: the behaviour (cardinality or can) follows the locally sensed density; every
         # other algorithm behaves as itself throughout.
         self.switch: ModeSwitch | None = None
-        self.behaviour = params.algorithm
         if params.algorithm == "adaptive":
             self.switch = ModeSwitch(params.adaptive_sparse_below, params.adaptive_dense_above,
                                      params.adaptive_window_s, params.adaptive_dwell_s)
-            self.behaviour = self.switch.mode
+        self._set_behaviour(params.algorithm if self.switch is None else self.switch.mode)
         # Each draws from its own streams, indexed by tick or event (streams.py): a draw in one
         # never shifts the other's, and the same seed and frames give the same commands.
         self.walk = RandomWalk(
@@ -172,41 +171,38 @@ class _MobileController:
     def _init_role(self) -> None:
         """The role's own state, set up after the shared part (F: the tether, D: its memory)."""
 
-    @property
-    def _odometry(self) -> bool:
-        # Odometry ages the held entry (Ducatelle); `auto` leaves it out for cardinality, whose
-        # relays re-transmit their previous message unchanged (the seed paper). For adaptive it
-        # follows the current behaviour.
+    def _set_behaviour(self, behaviour: str) -> None:
+        """The behaviour, and what follows from it, worked out once per change instead of on
+        every tick: whether odometry ages the held entry (Ducatelle; `auto` leaves it out for
+        cardinality, whose relays re-transmit their previous message unchanged, the seed
+        paper; for adaptive it follows the current behaviour) and the behaviour code the
+        payload carries."""
+        self.behaviour = behaviour
         odometry = self.params.relay_odometry
-        return odometry == "on" or (odometry == "auto" and self.behaviour != "cardinality")
+        self._odometry = odometry == "on" or (odometry == "auto" and behaviour != "cardinality")
+        if self.switch is None:
+            self._behaviour_code = Behaviour.FIXED
+        else:
+            self._behaviour_code = (Behaviour.CARDINALITY if behaviour == "cardinality"
+                                    else Behaviour.CAN)
 
     def _sense_density(self, heard: Sequence[Reception], dt_s: float) -> bool:
         """adaptive: feed this tick's on-air receptions to the mode switch; whether the
         behaviour changed this tick."""
         if self.switch is None:
             return False
-        before = self.behaviour
-        self.behaviour = self.switch.update(heard, dt_s)
-        return self.behaviour != before
+        behaviour = self.switch.update(heard, dt_s)
+        if behaviour == self.behaviour:
+            return False
+        self._set_behaviour(behaviour)
+        return True
 
     def _payload(self, tick: int, emitting: bool) -> NavPayload:
         # The fields always carry the current estimate (useful in the bag); `emitting` alone
         # decides whether it goes on air.
-        return NavPayload(
-            self.robot_id,
-            self.role,
-            tick,
-            emitting,
-            self.relay.cardinality,
-            self.relay.freshness,
-            self.relay.distance_m,
-            self._behaviour_code(),
-        )
-
-    def _behaviour_code(self) -> Behaviour:
-        if self.switch is None:
-            return Behaviour.FIXED
-        return Behaviour.CARDINALITY if self.behaviour == "cardinality" else Behaviour.CAN
+        relay = self.relay
+        return NavPayload(self.robot_id, self.role, tick, emitting, relay.cardinality,
+                          relay.freshness, relay.distance_m, self._behaviour_code)
 
     def _drive(
         self,
@@ -217,16 +213,19 @@ class _MobileController:
         ignore_rays: Sequence[bool] | None = None,
     ) -> VelocityCommand:
         """Steer to `goal` if any, else random-walk; obstacle avoidance overrides both."""
+        tick = frame.tick
         if goal is not None:
-            v, w = steer_toward(goal, self.params.cruise_speed_mps, self.params.heading_gain)
+            params = self.params
+            v, w = steer_toward(goal, params.cruise_speed_mps, params.heading_gain)
             mode = goal_mode
         else:
             # The walk is stepped only while it is in control (also while avoidance overrides
             # it): a turn in progress pauses during a corrective move or navigation. Its run
             # ends are on the robot's clock (motion.RandomWalk).
-            v, w = self.walk.step(dt_s, frame.tick)
-            mode = self.walk.phase
-        avoid = self.avoidance.command(frame.proximity_m, ignore_rays, tick=frame.tick)
+            walk = self.walk
+            v, w = walk.step(dt_s, tick)
+            mode = walk.phase
+        avoid = self.avoidance.command(frame.proximity_m, ignore_rays, tick=tick)
         if avoid is not None:
             v, w = avoid
             mode = "avoid"
@@ -294,19 +293,21 @@ class ForagerController(_MobileController):
         heard = on_air(frame.receptions)
         if self.switch is not None and self._sense_density(heard, dt_s):
             self._set_tether()
-        fresh = self.relay.update(heard, dt_s)
+        relay = self.relay
+        fresh = relay.update(heard, dt_s)
+        tether = self.tether
         goal = None
-        started_before = self.tether.started if self.tether is not None else 0
-        if self.tether is not None:
-            self.tether.observe(fresh)
-            goal = self.tether.target()
-        command = self._drive(frame, dt_s, goal, "correct")
         started = 0
-        if self.tether is not None:
-            started = self.tether.started - started_before
-            self.tether.advance(command, dt_s)
+        if tether is not None:
+            started_before = tether.started
+            tether.observe(fresh)
+            goal = tether.target()
+        command = self._drive(frame, dt_s, goal, "correct")
+        if tether is not None:
+            started = tether.started - started_before
+            tether.advance(command, dt_s)
         self.tally.count(frame.tick, self.mode, started)
-        output = ControlOutput(command, self._payload(frame.tick, self.relay.emitting))
+        output = ControlOutput(command, self._payload(frame.tick, relay.emitting))
         self._travel(command, dt_s)
         return output
 
