@@ -42,6 +42,13 @@ from swarm_nav.core.params import ArenaParams, RobotPhysicsParams, TimingParams
 # anchor offset v/w cannot blow up.
 _STRAIGHT_BELOW_RADPS = 1e-9
 
+# Past this many moving robots drive() works out every robot's twist in a few numpy calls and
+# sets the control bodies' angles and velocities through one pymunk.batch call instead of
+# three Chipmunk calls each (the pivots' anchors, constraints, are still set one by one): the
+# same operations on the same numbers. Below it the per-robot loop costs less than the numpy
+# calls (measured: no gain at 12 and 48 robots, 1.6 -> 0.7 ms a tick at 1,000).
+BATCH_DRIVE_ABOVE = 64
+
 # Contact tuning. pymunk's default slop (0.1) assumes pixels; in metres that would let discs
 # sink 10 cm into each other. Half a millimetre keeps contacts stable and overlaps invisible.
 _COLLISION_SLOP_M = 0.0005
@@ -93,6 +100,11 @@ class ArenaPhysics:
             _batch.BodyFields.POSITION
             | _batch.BodyFields.ANGLE
             | _batch.BodyFields.VELOCITY
+            | _batch.BodyFields.ANGULAR_VELOCITY
+        )
+        # What the batch drive sets (on every body: see use_batch_reads).
+        _SET_FIELDS = (
+            _batch.BodyFields.ANGLE | _batch.BodyFields.VELOCITY
             | _batch.BodyFields.ANGULAR_VELOCITY
         )
 
@@ -157,6 +169,7 @@ class ArenaPhysics:
         self._pose = poses.copy()
         self._velocity = np.zeros((self._count, 3))
         self._batch_columns: np.ndarray | None = None
+        self._batch_drive: bool | None = None  # None: by swarm size
         self.use_batch_reads(_HAVE_BATCH)
         self.use_direct_calls(_HAVE_DIRECT)
         self._read_state()
@@ -197,20 +210,38 @@ class ArenaPhysics:
         stride = layout.float_stride
         pos = layout[_batch.BodyFields.POSITION][0]
         vel = layout[_batch.BodyFields.VELOCITY][0]
-        offsets = np.array(
-            [
-                pos,
-                pos + 1,
-                layout[_batch.BodyFields.ANGLE][0],
-                vel,
-                vel + 1,
-                layout[_batch.BodyFields.ANGULAR_VELOCITY][0],
-            ],
-            dtype=np.intp,
-        )
+        angle = layout[_batch.BodyFields.ANGLE][0]
+        rate = layout[_batch.BodyFields.ANGULAR_VELOCITY][0]
+        offsets = np.array([pos, pos + 1, angle, vel, vel + 1, rate], dtype=np.intp)
         rows = np.array([record[self._bodies[i].id] for i in self._moving], dtype=np.intp)
         # Flat indices into the float buffer: one row of six values per moving robot.
         self._batch_columns = rows[:, None] * stride + offsets[None, :]
+        # The batch drive: set_space_bodies sets every body of the space, record by record in
+        # the order above. Each record holds what the last read gave, so every other body is
+        # set to the angle and velocities it has (nothing changes for it), but the control
+        # bodies get the new ones.
+        set_layout = _batch.get_body_layout(self._SET_FIELDS)
+        columns = {field: set_layout[field][0] for field in (
+            _batch.BodyFields.ANGLE, _batch.BodyFields.VELOCITY,
+            _batch.BodyFields.ANGULAR_VELOCITY)}
+        self._set_columns = (columns[_batch.BodyFields.ANGLE],
+                             columns[_batch.BodyFields.ANGULAR_VELOCITY],
+                             columns[_batch.BodyFields.VELOCITY],
+                             columns[_batch.BodyFields.VELOCITY] + 1)
+        self._set_sources = np.empty((len(order), set_layout.float_stride), dtype=np.intp)
+        self._set_sources[:, list(self._set_columns)] = (
+            np.arange(len(order), dtype=np.intp)[:, None] * stride
+            + np.array([angle, rate, vel, vel + 1], dtype=np.intp))
+        self._set_records = np.array([record[c.id] for c in self._controls], dtype=np.intp)
+        self._set_values = np.empty(self._set_sources.shape)
+        self._set_buffer = _batch.Buffer()
+        self._set_buffer.set_float_buf(self._set_values)
+
+    def use_batch_drive(self, enabled: bool | None) -> None:
+        """Set the twists through pymunk.batch (True; needs batch reads), robot by robot
+        (False) or by swarm size (None: past BATCH_DRIVE_ABOVE moving robots). Both give the
+        same Chipmunk state, bit for bit."""
+        self._batch_drive = enabled
 
     def _add_walls(self, arena: ArenaParams, friction: float) -> None:
         # Thick segments whose inner faces lie exactly on the arena border; the rounded caps
@@ -235,6 +266,12 @@ class ArenaPhysics:
         ignored. The values must already respect the wheel limits (see kinematics.clamp_twist).
         """
         if not self._moving:
+            return
+        batch = self._batch_drive
+        if batch is None:
+            batch = len(self._moving) > BATCH_DRIVE_ABOVE
+        if batch and self._batch_columns is not None:
+            self._drive_batch(linear_mps, angular_radps)
             return
         dt = self._dt
         half_dt = 0.5 * dt
@@ -269,6 +306,34 @@ class ArenaPhysics:
             set_velocity(control, (straight * cos_h, straight * sin_h))
             set_anchor(pivot, (radius * sin_h, -radius * cos_h))
 
+    def _drive_batch(self, linear_mps: np.ndarray, angular_radps: np.ndarray) -> None:
+        """drive() in numpy for the whole swarm: the per-robot loop's operations, element-wise
+        in the same order, and one pymunk.batch call for the control bodies."""
+        dt = self._dt
+        half_dt = 0.5 * dt
+        moving = self._moving_index
+        v = np.asarray(linear_mps, dtype=np.float64)[moving]
+        w = np.asarray(angular_radps, dtype=np.float64)[moving]
+        heading = self._pose[moving, 2] + self._velocity[moving, 2] * dt
+        cos_h = np.cos(heading)
+        sin_h = np.sin(heading)
+        turning = np.abs(w) > _STRAIGHT_BELOW_RADPS
+        radius = (2.0 * v * np.sin(half_dt * w)) / (np.where(turning, w * w, math.inf) * dt)
+        straight = np.where(turning, 0.0, v)
+        values = self._set_values
+        np.take(self._read_flat, self._set_sources, out=values)
+        records = self._set_records
+        angle, rate, vx, vy = self._set_columns
+        values[records, angle] = -(half_dt * w)
+        values[records, rate] = w
+        values[records, vx] = straight * cos_h
+        values[records, vy] = straight * sin_h
+        _batch.set_space_bodies(self._space, self._SET_FIELDS, self._set_buffer)
+        set_anchor = self._setters[3]
+        for (_, pivot), x, y in zip(self._drive_handles, (radius * sin_h).tolist(),
+                                    (-radius * cos_h).tolist(), strict=True):
+            set_anchor(pivot, (x, y))
+
     def advance(self) -> None:
         """One control period in fixed substeps."""
         substep = self._substep
@@ -282,7 +347,9 @@ class ArenaPhysics:
             buffer = self._batch_buffer
             buffer.clear()
             _batch.get_space_bodies(self._space, self._BATCH_FIELDS, buffer)
-            values = np.frombuffer(buffer.float_buf(), dtype=np.float64).take(self._batch_columns)
+            # Every body's record as read, for the batch drive (valid until the next read).
+            self._read_flat = np.frombuffer(buffer.float_buf(), dtype=np.float64)
+            values = self._read_flat.take(self._batch_columns)
             self._pose[self._moving_index] = values[:, :3]
             self._velocity[self._moving_index] = values[:, 3:]
             return

@@ -33,9 +33,9 @@ from swarm_nav.core.types import (
 )
 from swarm_nav.world.crowding import CrowdingMeter
 from swarm_nav.world.geometry import Geometry
-from swarm_nav.world.kinematics import clamp_twist_float
+from swarm_nav.world.kinematics import clamp_twist, clamp_twist_float
 from swarm_nav.world.medium import EMPTY_DELIVERY, Delivery, IrMedium, wrap_angle
-from swarm_nav.world.physics import ArenaPhysics
+from swarm_nav.world.physics import BATCH_DRIVE_ABOVE, ArenaPhysics
 from swarm_nav.world.proximity import ProximitySensors
 from swarm_nav.world.referee import Referee
 
@@ -249,17 +249,33 @@ class World:
         n = len(self._ids)
         index = self._index
         self._crowding.commit()  # the current frames were acted on
-        # Python lists, not numpy: per-element numpy access costs more than the whole loop.
         # A robot without a command stands still: clamp_twist(0, 0) is (0, 0).
         drivable = self._drivable
         robot = self._params.robot
-        linear = [0.0] * n
-        angular = [0.0] * n
-        for rid, command in commands.items():
-            i = index.get(rid)
-            if i is not None and drivable[i]:
-                linear[i], angular[i] = clamp_twist_float(
-                    command.linear_mps, command.angular_radps, robot)
+        if n > BATCH_DRIVE_ABOVE:
+            # Large swarms: the commands gathered, then clamped in one numpy call (clamp_twist,
+            # the same operations as clamp_twist_float's).
+            rows, ask_v, ask_w = [], [], []
+            for rid, command in commands.items():
+                i = index.get(rid)
+                if i is not None and drivable[i]:
+                    rows.append(i)
+                    ask_v.append(command.linear_mps)
+                    ask_w.append(command.angular_radps)
+            linear = np.zeros(n)
+            angular = np.zeros(n)
+            if rows:
+                linear[rows], angular[rows] = clamp_twist(
+                    np.array(ask_v, dtype=np.float64), np.array(ask_w, dtype=np.float64), robot)
+        else:
+            # Python lists, not numpy: per-element numpy access costs more than the whole loop.
+            linear = [0.0] * n
+            angular = [0.0] * n
+            for rid, command in commands.items():
+                i = index.get(rid)
+                if i is not None and drivable[i]:
+                    linear[i], angular[i] = clamp_twist_float(
+                        command.linear_mps, command.angular_radps, robot)
         self._physics.drive(linear, angular)
         self._physics.advance()
 

@@ -246,6 +246,31 @@ def test_direct_chipmunk_calls_and_the_public_api_agree_bit_for_bit() -> None:
     assert runs[0][1].tobytes() == runs[1][1].tobytes()
 
 
+def test_batch_and_per_robot_drive_agree_bit_for_bit() -> None:
+    """The batch drive (numpy and one pymunk.batch call, used past BATCH_DRIVE_ABOVE robots)
+    and the per-robot loop set the same Chipmunk state: robots pushing each other and a wall,
+    turning and driving straight, stopped and backing, with T fixed among them."""
+    from swarm_nav.world.physics import ArenaPhysics
+
+    params = WorldParams()
+    start = np.array([(0.0, 0.0, 0.0), (0.1, 0.0, math.pi), (0.9, 0.5, 0.3), (-0.5, -0.5, 2.0),
+                      (0.3, 0.3, -1.0), (-0.2, 0.6, 0.5)])
+    fixed = [False, False, True, False, False, False]
+    runs = []
+    for batch in (True, False):
+        physics = ArenaPhysics(params.arena, params.robot, params.timing, start, fixed)
+        physics.use_batch_drive(batch)
+        for k in range(60):
+            physics.drive(
+                [0.12, 0.1, 0.0, -0.05, 0.0, 0.08 * (k % 2)],
+                [0.0, 0.5 * (k % 3), 0.0, 3.0, -2.0, 1e-12 * k])
+            physics.advance()
+        runs.append((physics.poses.copy(), physics.velocities.copy()))
+    assert runs[0][0].tobytes() == runs[1][0].tobytes()
+    assert runs[0][1].tobytes() == runs[1][1].tobytes()
+    assert np.ptp(runs[0][0][:, 0]) > 0.1  # they moved
+
+
 def test_a_massless_robot_is_refused() -> None:
     from swarm_nav.world.physics import ArenaPhysics
 
