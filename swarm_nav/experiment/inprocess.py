@@ -42,6 +42,9 @@ OUTCOMES = {EventKind.TARGET_REACHED: "reached", EventKind.TIMEOUT: "timeout",
 # How often (in ticks) a trial asks whether it should stop: cheap, and a stop is seen within
 # a few milliseconds of wall time.
 STOP_CHECK_TICKS = 50
+# Net allocations between two young collections during a trial (the interpreter's default is
+# 700): well above what one tick allocates before it frees, even at 2,000 robots.
+TRIAL_GC_THRESHOLD = 100_000
 
 
 class Tap(Protocol):
@@ -104,18 +107,26 @@ def run_trial(
         for r in roster
     }
     drops = {rid: DropCounter() for rid in controllers}
-    # The set-up's objects (and everything the process held before) stay alive through the
-    # trial: frozen, the collector's full passes do not walk them every few ticks. At 1,000
-    # robots that was 2.3 of 22 ms a tick; below 50 robots a trial triggers none. Unfrozen at
-    # the end, so whatever of them is garbage by then is collected as before. A caller that
-    # froze objects itself keeps its own policy.
+    # The collector, measured: a tick makes no cyclic garbage (a trial leaves the same cycles
+    # however many ticks it runs: its set-up's), yet it allocates and frees several objects
+    # per robot, and every 700 allocations net of frees start a young collection: at 1,000
+    # robots four a tick, and a full pass every 30 ticks. So for the trial the set-up's
+    # objects (and everything the process held before) are frozen, out of the full passes'
+    # way (2.3 of 22 ms a tick at 1,000 robots), and young collections wait for
+    # TRIAL_GC_THRESHOLD allocations (0.7 -> 0.03 ms a tick); below 50 robots a trial
+    # triggers next to none either way. Both are undone at the end, so whatever of the frozen
+    # objects is garbage by then is collected as before. A caller that froze objects itself
+    # keeps its own policy.
     freeze = gc.get_freeze_count() == 0
+    threshold = gc.get_threshold()
     if freeze:
         gc.freeze()
+        gc.set_threshold(max(threshold[0], TRIAL_GC_THRESHOLD), *threshold[1:])
     try:
         return _run(world, controllers, drops, roster, dt_s, max_ticks, tap, should_stop, hold)
     finally:
         if freeze:
+            gc.set_threshold(*threshold)
             gc.unfreeze()
 
 
