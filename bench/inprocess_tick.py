@@ -28,17 +28,16 @@ and alternates the two round by round, so both see the same machine load; it pri
 medians and the median of the per-round ratios (this checkout / the other) and its inverse,
 the speed-up.
 
---parts prints where this checkout's tick goes, after the rounds: one more run with the main
-methods of the world, the medium, the sensors, the bus and the controllers wrapped in timers
-(inclusive wall times per tick, perf_counter; the wrappers themselves cost about 0.3 us a
-call, so the parts add up to a little more than the unwrapped tick), and the garbage
-collector's share.
+--parts prints where this checkout's tick goes, after the rounds: for each of the main methods
+of the world, the medium, the sensors, the bus and the controllers, one more run with that
+method alone wrapped in a timer (its inclusive CPU time per tick, thread_time, less what the
+timer measures around a call that does nothing), and the garbage collector's share (wall time
+of its passes) in one unwrapped run.
 """
 
 from __future__ import annotations
 
 import argparse
-import collections
 import gc
 import importlib
 import math
@@ -116,57 +115,63 @@ class Runner:
         return {"tick_ms": 1e3 * cpu / total, "physics_ms": 1e-6 * self.physics_ns / total,
                 "rtf": sim / wall}
 
+    PARTS = (
+        ("world.world", "World", "advance", "world.advance (all of the world's step)"),
+        ("world.physics", "ArenaPhysics", "drive", "  physics.drive (set the twists)"),
+        ("world.physics", "ArenaPhysics", "_read_state", "  physics read-back"),
+        ("world.world", "World", "_geometry", "  geometry"),
+        ("world.crowding", "CrowdingMeter", "observe_contacts", "  crowding contacts"),
+        ("world.medium", "IrMedium", "deliver", "  medium.deliver"),
+        ("world.medium", "IrMedium", "_package", "    receptions built"),
+        ("world.world", "World", "_make_frames", "  frames (rays, crowding, SensorFrames)"),
+        ("world.proximity", "ProximitySensors", "read_with_sources", "    proximity rays"),
+        ("world.crowding", "CrowdingMeter", "observe_frame", "    crowding frame"),
+        ("world.referee", "Referee", "judge", "  referee"),
+        ("world.world", "World", "sense", "world.sense"),
+        ("world.world", "World", "unwrapped_poses", "poses kept"),
+        ("experiment.inprocess", None, "_replies", "bus and controllers"),
+        ("experiment.inprocess", None, "sanitize_frames", "  validation (sanitize_frames)"),
+        ("controllers.robots", "ForagerController", "step", "  controllers F"),
+        ("controllers.robots", "SeekerController", "step", "  controllers D"),
+        ("controllers.robots", "TargetController", "step", "  controllers T"),
+    )
+
     def parts(self, specs, ticks: int) -> tuple[dict, dict, int, float]:
-        """Inclusive CPU per tick (us) of the tick's main parts, from one more wrapped run."""
-        m = self.modules
-        acc: collections.Counter = collections.Counter()
-        calls: collections.Counter = collections.Counter()
-        clock = time.perf_counter_ns  # cheap; thread_time costs 1 us a call here
-        undo = []
-        labels = []
-
-        def wrap(owner, name: str, label: str) -> None:
-            raw = owner.__dict__.get(name) if isinstance(owner, type) else None
-            if isinstance(owner, type) and raw is None:
-                return  # not in this checkout
-            if not isinstance(owner, type) and not hasattr(owner, name):
-                return
+        """Inclusive CPU per tick (us) of the tick's main parts: one more run per part, with
+        that part alone wrapped in a timer (so no part's time includes another's timer)."""
+        # CPU time, not wall time: on a loaded machine a long call's wall time includes the
+        # time the process waited for a core. thread_time costs about 1 us a call here; what a
+        # wrapped no-op measures (calibrated) is taken off every call.
+        clock = time.thread_time_ns
+        overhead = _timer_overhead_ns(clock)
+        per_tick: dict[str, float] = {}
+        counts: dict[str, float] = {}
+        total = 0
+        for module, cls, name, label in self.PARTS:
+            owner = self.modules[module] if cls is None else getattr(self.modules[module], cls)
+            raw = owner.__dict__.get(name)
+            if raw is None:
+                continue  # not in this checkout
             fn = getattr(owner, name)
+            spent = [0, 0]
 
-            def timed(*args, **kwargs):
+            def timed(*args, fn=fn, spent=spent, **kwargs):
                 started = clock()
                 try:
                     return fn(*args, **kwargs)
                 finally:
-                    acc[label] += clock() - started
-                    calls[label] += 1
+                    spent[0] += clock() - started
+                    spent[1] += 1
 
-            labels.append(label)
-            undo.append((owner, name, raw if raw is not None else fn))
             setattr(owner, name, staticmethod(timed) if isinstance(raw, staticmethod) else timed)
-
-        world, physics = m["world.world"].World, m["world.physics"].ArenaPhysics
-        for owner, name, label in (
-            (world, "advance", "world.advance (all of the world's step)"),
-            (physics, "drive", "  physics.drive (set the twists)"),
-            (physics, "_read_state", "  physics read-back"),
-            (world, "_geometry", "  geometry"),
-            (m["world.crowding"].CrowdingMeter, "observe_contacts", "  crowding contacts"),
-            (m["world.medium"].IrMedium, "deliver", "  medium.deliver"),
-            (m["world.medium"].IrMedium, "_package", "    receptions built"),
-            (world, "_make_frames", "  frames (rays, crowding, SensorFrames)"),
-            (m["world.proximity"].ProximitySensors, "read_with_sources", "    proximity rays"),
-            (m["world.crowding"].CrowdingMeter, "observe_frame", "    crowding frame"),
-            (m["world.referee"].Referee, "judge", "  referee"),
-            (world, "sense", "world.sense"),
-            (world, "unwrapped_poses", "poses kept"),
-            (m["experiment.inprocess"], "_replies", "bus and controllers"),
-            (m["experiment.inprocess"], "sanitize_frames", "  validation (sanitize_frames)"),
-            (m["controllers.robots"].ForagerController, "step", "  controllers F"),
-            (m["controllers.robots"].SeekerController, "step", "  controllers D"),
-            (m["controllers.robots"].TargetController, "step", "  controllers T"),
-        ):
-            wrap(owner, name, label)
+            try:
+                total = self._ticks(specs, ticks)
+            finally:
+                setattr(owner, name, raw)
+            per_tick[label] = (spent[0] - overhead * spent[1]) / total / 1e3
+            counts[label] = spent[1] / total
+            if name == "drive":
+                per_tick["  physics substeps (Chipmunk)"] = self.physics_ns / total / 1e3
         gc_ns = [0, 0]
 
         def on_gc(phase, info):
@@ -176,24 +181,37 @@ class Runner:
                 gc_ns[0] += time.perf_counter_ns() - gc_ns[1]
 
         gc.callbacks.append(on_gc)
-        self.physics_ns = 0
         try:
             started = time.process_time()
-            total = sum(self._run(s.world, s.controller, s.roster, s.seed, max_ticks=ticks).ticks
-                        for s in specs)
+            total = self._ticks(specs, ticks)
             cpu = time.process_time() - started
         finally:
             gc.callbacks.remove(on_gc)
-            for owner, name, raw in reversed(undo):
-                setattr(owner, name, raw)
-        acc["  physics substeps (Chipmunk)"] = self.physics_ns
-        drive = "  physics.drive (set the twists)"
-        labels.insert(labels.index(drive) + 1 if drive in labels else len(labels),
-                      "  physics substeps (Chipmunk)")
-        per_tick = {k: acc[k] / total / 1e3 for k in labels}
-        counts = {k: v / total for k, v in calls.items()}
-        per_tick["garbage collector"] = gc_ns[0] / total / 1e3
+        per_tick["garbage collector (wall)"] = gc_ns[0] / total / 1e3
         return per_tick, counts, total, 1e6 * cpu / total
+
+    def _ticks(self, specs, ticks: int) -> int:
+        self.physics_ns = 0
+        return sum(self._run(s.world, s.controller, s.roster, s.seed, max_ticks=ticks).ticks
+                   for s in specs)
+
+
+def _timer_overhead_ns(clock) -> float:
+    """What the parts' wrapper measures around a call that does nothing (median of 7)."""
+    def noop() -> None:
+        return None
+
+    samples = []
+    for _ in range(7):
+        total = 0
+        for _ in range(2000):
+            started = clock()
+            try:
+                noop()
+            finally:
+                total += clock() - started
+        samples.append(total / 2000)
+    return statistics.median(samples)
 
 
 def main() -> None:
@@ -236,12 +254,12 @@ def main() -> None:
                   f"{statistics.median(rtfs):.2f} (medians of {args.rounds} rounds)", flush=True)
         if args.parts:
             per_tick, counts, ticks, tick_us = runners[0].parts(specs[0], args.ticks)
-            print(f"{population:4d} robots, where the tick goes ({ticks} ticks, wrapped run; "
+            print(f"{population:4d} robots, where the tick goes ({ticks} ticks, one run per part; "
                   f"us per tick, inclusive; calls per tick):")
             for label, us in per_tick.items():
                 calls = f"  x{counts[label]:.1f}" if label in counts else ""
                 print(f"      {label:44s} {us:8.1f}{calls}")
-            print(f"      {'(the whole wrapped tick)':44s} {tick_us:8.1f}", flush=True)
+            print(f"      {'(the whole tick, unwrapped)':44s} {tick_us:8.1f}", flush=True)
 
 
 if __name__ == "__main__":
