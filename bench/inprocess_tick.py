@@ -14,6 +14,8 @@ prints the median over --rounds of:
   tick on this machine, count in the tick, not in the physics);
 - tick / physics: issue 26's target ratio (at most 2.5 at 12 robots, 2 at 48);
 - RTF: simulated time over wall time of the same run.
+At 12, 48 and 1,000 robots it also prints issue 26's target and whether it was met (1,000
+robots: RTF >= 2x and, with --against today's main, a speed-up >= 1.5x).
 Layouts: `paper` (default) is config/paper_fig4.yaml, lattice placement, its arena widened past
 12 robots to keep the paper's density (2.53 m per 12 robots); `large` is bench/large_swarms.py's
 (the default config, 2 m per 12 robots, lattice placement). swarm_nav comes from the checkout
@@ -196,6 +198,33 @@ class Runner:
                    for s in specs)
 
 
+# Issue 26's targets: the tick at most this many times its physics, by population; at 1,000
+# robots at least 2x real time and 1.5 times the other checkout's speed (today's main).
+PHYSICS_RATIO_TARGETS = {12: 2.5, 48: 2.0}
+RTF_TARGET_1000, SPEED_UP_TARGET_1000 = 2.0, 1.5
+
+
+def _print_targets(population: int, ours: list[dict], other: list[dict] | None) -> None:
+    def verdict(met: bool) -> str:
+        return "met" if met else "missed"
+
+    if population in PHYSICS_RATIO_TARGETS:
+        target = PHYSICS_RATIO_TARGETS[population]
+        ratio = statistics.median(r["tick_ms"] / r["physics_ms"] for r in ours)
+        print(f"{population:4d} robots: target tick / physics <= {target}: {ratio:.2f} "
+              f"({verdict(ratio <= target)})", flush=True)
+    if population == 1000:
+        rtf = statistics.median(r["rtf"] for r in ours)
+        line = (f"1000 robots: target RTF >= {RTF_TARGET_1000:g}x: {rtf:.1f}x "
+                f"({verdict(rtf >= RTF_TARGET_1000)})")
+        if other is not None:
+            speed_up = 1 / statistics.median(
+                a["tick_ms"] / b["tick_ms"] for a, b in zip(ours, other, strict=True))
+            line += (f"; target speed-up >= {SPEED_UP_TARGET_1000:g}x: {speed_up:.2f}x "
+                     f"({verdict(speed_up >= SPEED_UP_TARGET_1000)})")
+        print(line, flush=True)
+
+
 def _timer_overhead_ns(clock) -> float:
     """What the parts' wrapper measures around a call that does nothing (median of 7)."""
     def noop() -> None:
@@ -237,6 +266,7 @@ def main() -> None:
             order = range(len(runners)) if k % 2 == 0 else reversed(range(len(runners)))
             for i in order:
                 samples[i].append(runners[i].measure(specs[i], args.ticks))
+        ours = samples[0]
         for runner, rounds in zip(runners, samples, strict=True):
             tick = [r["tick_ms"] for r in rounds]
             physics = statistics.median(r["physics_ms"] for r in rounds)
@@ -252,6 +282,7 @@ def main() -> None:
             print(f"{population:4d} robots: tick this / other = {statistics.median(ratios):.3f}"
                   f" (speed-up {1 / statistics.median(ratios):.2f}x), RTF this / other = "
                   f"{statistics.median(rtfs):.2f} (medians of {args.rounds} rounds)", flush=True)
+        _print_targets(population, ours, samples[1] if len(runners) == 2 else None)
         if args.parts:
             per_tick, counts, ticks, tick_us = runners[0].parts(specs[0], args.ticks)
             print(f"{population:4d} robots, where the tick goes ({ticks} ticks, one run per part; "

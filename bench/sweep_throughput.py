@@ -51,6 +51,8 @@ MODES = {
     "cluster-local-2": ["--backend", "inprocess", "--cluster", "local:2"],
 }
 POPULATIONS = [6, 7, 8, 9, 10, 11, 12]
+# Issue 26: the in-process sweep at least this many times today's main's trials per minute.
+SWEEP_TARGET = 3.0
 ALGORITHMS = ["can", "cardinality"]
 
 
@@ -149,9 +151,13 @@ def main() -> int:
             ratios = [a["trials_per_min"] / b["trials_per_min"] for a in ours for b in theirs
                       if a["round"] == b["round"]]
             if ours and theirs and ratios:
+                ratio = statistics.median(ratios)
                 print(f"{mode:<16} this {statistics.median(r['trials_per_min'] for r in ours)}"
                       f" other {statistics.median(r['trials_per_min'] for r in theirs)}"
-                      f" this / other {statistics.median(ratios):.2f}")
+                      f" this / other {ratio:.2f}")
+                if mode == "inprocess-2":
+                    print(f"issue 26's target, in-process --jobs 2 >= {SWEEP_TARGET:g}x today's "
+                          f"main: {ratio:.2f}x ({'met' if ratio >= SWEEP_TARGET else 'missed'})")
     record = {"measured_utc": started_utc, "overrides": overrides, "load_average_start": load,
               "modes": results, "inprocess_rtf_12": rtf}
     if against:
