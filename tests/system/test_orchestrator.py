@@ -389,6 +389,10 @@ def test_sigkilled_orchestrator_leaves_no_orphan(tmp_path) -> None:
     try:
         trial = wait_for_first_tick(out, proc)
         assert len(children_of(out)) == 6 + 2  # robots (forked, adopted), world, recorder
+        # The kill comes once the recorder has states on disk: the world logs tick 0 before it
+        # publishes it, and a kill right after that log line found a bag with none.
+        waits.wait_until(lambda: recorded_states(trial / "bag") > 0, 120,
+                         "a /world/state in the bag", proc, poll_s=0.2)
     finally:
         waits.stop(proc, signal.SIGKILL, 10)
     wait_for_no_child(out, 15)
