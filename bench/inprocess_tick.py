@@ -33,8 +33,8 @@ the speed-up.
 --parts prints where this checkout's tick goes, after the rounds: for each of the main methods
 of the world, the medium, the sensors, the bus and the controllers, one more run with that
 method alone wrapped in a timer (its inclusive CPU time per tick, thread_time, less what the
-timer measures around a call that does nothing), and the garbage collector's share (wall time
-of its passes) in one unwrapped run.
+timer measures around a call that does nothing; the least of --parts-runs runs), and the
+garbage collector's share (wall time of its passes) in unwrapped runs.
 """
 
 from __future__ import annotations
@@ -138,9 +138,10 @@ class Runner:
         ("controllers.robots", "TargetController", "step", "  controllers T"),
     )
 
-    def parts(self, specs, ticks: int) -> tuple[dict, dict, int, float]:
-        """Inclusive CPU per tick (us) of the tick's main parts: one more run per part, with
-        that part alone wrapped in a timer (so no part's time includes another's timer)."""
+    def parts(self, specs, ticks: int, runs: int = 3) -> tuple[dict, dict, int, float]:
+        """Inclusive CPU per tick (us) of the tick's main parts: `runs` more runs per part,
+        with that part alone wrapped in a timer (so no part's time includes another's timer),
+        and the least of them (load on the machine only ever adds)."""
         # CPU time, not wall time: on a loaded machine a long call's wall time includes the
         # time the process waited for a core. thread_time costs about 1 us a call here; what a
         # wrapped no-op measures (calibrated) is taken off every call.
@@ -166,14 +167,19 @@ class Runner:
                     spent[1] += 1
 
             setattr(owner, name, staticmethod(timed) if isinstance(raw, staticmethod) else timed)
+            best, physics = math.inf, math.inf
             try:
-                total = self._ticks(specs, ticks)
+                for _ in range(runs):
+                    spent[:] = [0, 0]
+                    total = self._ticks(specs, ticks)
+                    best = min(best, (spent[0] - overhead * spent[1]) / total / 1e3)
+                    physics = min(physics, self.physics_ns / total / 1e3)
             finally:
                 setattr(owner, name, raw)
-            per_tick[label] = (spent[0] - overhead * spent[1]) / total / 1e3
+            per_tick[label] = best
             counts[label] = spent[1] / total
             if name == "drive":
-                per_tick["  physics substeps (Chipmunk)"] = self.physics_ns / total / 1e3
+                per_tick["  physics substeps (Chipmunk)"] = physics
         gc_ns = [0, 0]
 
         def on_gc(phase, info):
@@ -183,13 +189,15 @@ class Runner:
                 gc_ns[0] += time.perf_counter_ns() - gc_ns[1]
 
         gc.callbacks.append(on_gc)
+        cpu = math.inf
         try:
-            started = time.process_time()
-            total = self._ticks(specs, ticks)
-            cpu = time.process_time() - started
+            for _ in range(runs):
+                started = time.process_time()
+                total = self._ticks(specs, ticks)
+                cpu = min(cpu, time.process_time() - started)
         finally:
             gc.callbacks.remove(on_gc)
-        per_tick["garbage collector (wall)"] = gc_ns[0] / total / 1e3
+        per_tick["garbage collector (wall)"] = gc_ns[0] / runs / total / 1e3
         return per_tick, counts, total, 1e6 * cpu / total
 
     def _ticks(self, specs, ticks: int) -> int:
@@ -252,6 +260,7 @@ def main() -> None:
     parser.add_argument("--layout", choices=("paper", "large"), default="paper")
     parser.add_argument("--against", type=Path, help="another checkout to alternate with")
     parser.add_argument("--parts", action="store_true", help="where this checkout's tick goes")
+    parser.add_argument("--parts-runs", type=int, default=3, help="runs per part (the least)")
     args = parser.parse_args()
     runners = [Runner(ROOT)]
     if args.against is not None:
@@ -284,8 +293,10 @@ def main() -> None:
                   f"{statistics.median(rtfs):.2f} (medians of {args.rounds} rounds)", flush=True)
         _print_targets(population, ours, samples[1] if len(runners) == 2 else None)
         if args.parts:
-            per_tick, counts, ticks, tick_us = runners[0].parts(specs[0], args.ticks)
-            print(f"{population:4d} robots, where the tick goes ({ticks} ticks, one run per part; "
+            per_tick, counts, ticks, tick_us = runners[0].parts(specs[0], args.ticks,
+                                                                args.parts_runs)
+            print(f"{population:4d} robots, where the tick goes ({ticks} ticks, least of "
+                  f"{args.parts_runs} runs per part; "
                   f"us per tick, inclusive; calls per tick):")
             for label, us in per_tick.items():
                 calls = f"  x{counts[label]:.1f}" if label in counts else ""

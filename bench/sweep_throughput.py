@@ -30,6 +30,7 @@ import io
 import json
 import os
 import pstats
+import resource
 import statistics
 import subprocess
 import sys
@@ -72,8 +73,10 @@ def run_mode(mode: str, overrides: list[str], work: Path, checkout: Path = REPO)
     # The checkout's own swarm_nav in the command and its workers, whatever is installed.
     env = {**os.environ, "PYTHONPATH": str(checkout)}
     started = time.monotonic()
+    cpu_before = _children_cpu_s()
     done = subprocess.run(argv, cwd=checkout, capture_output=True, text=True, env=env)
     wall = time.monotonic() - started
+    cpu = _children_cpu_s() - cpu_before
     if done.returncode != 0:
         return {"mode": mode, "error": done.stderr[-2000:]}
     with open(out / "summary.csv") as fh:
@@ -81,9 +84,17 @@ def run_mode(mode: str, overrides: list[str], work: Path, checkout: Path = REPO)
     sim = sum(float(r["sim_duration_s"] or 0) for r in rows)
     return {"mode": mode, "trials": len(rows), "wall_s": round(wall, 1),
             "trials_per_min": round(60 * len(rows) / wall, 1),
+            # The command's and its workers' CPU time: on a loaded machine the wall time
+            # measures the load as much as the code, the CPU time much less.
+            "cpu_s": round(cpu, 1), "trials_per_cpu_min": round(60 * len(rows) / cpu, 1),
             "sim_s_per_wall_s": round(sim / wall, 1),
             "outcomes": {o: sum(r["outcome"] == o for r in rows)
                          for o in sorted({r["outcome"] for r in rows})}}
+
+
+def _children_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def inprocess_rtf_12(repeats: int = 5) -> dict:
@@ -150,11 +161,16 @@ def main() -> int:
             theirs = [r for r in against if r["mode"] == mode and "error" not in r]
             ratios = [a["trials_per_min"] / b["trials_per_min"] for a in ours for b in theirs
                       if a["round"] == b["round"]]
+            cpu_ratios = [a["trials_per_cpu_min"] / b["trials_per_cpu_min"] for a in ours
+                          for b in theirs if a["round"] == b["round"]]
             if ours and theirs and ratios:
                 ratio = statistics.median(ratios)
                 print(f"{mode:<16} this {statistics.median(r['trials_per_min'] for r in ours)}"
                       f" other {statistics.median(r['trials_per_min'] for r in theirs)}"
-                      f" this / other {ratio:.2f}")
+                      f" this / other {ratio:.2f}; per CPU minute this "
+                      f"{statistics.median(r['trials_per_cpu_min'] for r in ours)} other "
+                      f"{statistics.median(r['trials_per_cpu_min'] for r in theirs)} this / other "
+                      f"{statistics.median(cpu_ratios):.2f}")
                 if mode == "inprocess-2":
                     print(f"issue 26's target, in-process --jobs 2 >= {SWEEP_TARGET:g}x today's "
                           f"main: {ratio:.2f}x ({'met' if ratio >= SWEEP_TARGET else 'missed'})")
