@@ -81,7 +81,6 @@ RULES: dict[str, Rules] = {
     "random_walk_homing": Rules(relays=False, homes=True),
     "adaptive": Rules(adapts=True),
 }
-FLOORS = tuple(name for name, rules in RULES.items() if not rules.relays)
 
 
 def rules_of(algorithm: str) -> Rules:

@@ -132,14 +132,6 @@ def uniform_pairs(c0, c1, c2, c3, key: Key) -> tuple[np.ndarray, np.ndarray]:
     return _units(w0, w1), _units(w2, w3)
 
 
-def standard_normals(c0, c1, c2, c3, key: Key) -> tuple[np.ndarray, np.ndarray]:
-    """Two independent standard normals per counter (Box-Muller on uniform_pairs)."""
-    a, b = uniform_pairs(c0, c1, c2, c3, key)
-    radius = np.sqrt(-2.0 * np.log1p(-a))  # 1 - a in (0, 1]: finite
-    angle = b * (2.0 * math.pi)
-    return radius * np.cos(angle), radius * np.sin(angle)
-
-
 def derive_key(*words: int) -> Key:
     """A Philox key from entropy words (SeedSequence: a hash, so nearby words give unrelated
     keys)."""

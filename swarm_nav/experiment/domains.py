@@ -83,9 +83,6 @@ def acquire_domain(start: int | None = None, exact: int | None = None) -> Domain
     raise NoFreeDomain(f"all ROS domain ids {DOMAIN_MIN}..{DOMAIN_MAX} are in use by swarm_nav")
 
 
-DISCOVERY_RANGES = ("localhost", "network")
-
-
 def write_network_profile(path: Path, initial_peers: Sequence[str] = ()) -> Path:
     """The Fast DDS profile of a trial whose processes run on several hosts.
 

@@ -27,7 +27,6 @@ class FreeSpace:
         blocked = (occupancy.cells != FREE).astype(np.int64)
         self._table = np.zeros((occupancy.rows + 1, occupancy.cols + 1), dtype=np.int64)
         self._table[1:, 1:] = blocked.cumsum(axis=0).cumsum(axis=1)
-        self.all_free = not blocked.any()
 
     def clear(self, x: float, y: float, margin_m: float) -> bool:
         """Whether a disc of radius margin_m at (x, y) lies on free cells only."""

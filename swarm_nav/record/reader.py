@@ -93,7 +93,6 @@ class RecoveryReport:
     messages_per_topic: dict[str, int] = field(default_factory=dict)
     start_ns: int | None = None
     end_ns: int | None = None
-    bytes_before: int = 0
     bytes_dropped: int = 0  # torn tail: the partial chunk (or record) after the last whole one
     stop_reason: str = ""
 

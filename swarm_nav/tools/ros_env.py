@@ -119,11 +119,6 @@ def graph_exports(domain_id: int) -> str:
     return line + (f" AMENT_PREFIX_PATH={shlex.quote(index)}" if index else "")
 
 
-def trial_exports(trial: RunningTrial) -> str:
-    """graph_exports() of a running trial's domain."""
-    return graph_exports(trial.domain_id)
-
-
 def prepare_environment(domain_id: int | None) -> None:
     """Before rclpy.init: discovery settings that match a trial's (LOCALHOST, that domain)."""
     if domain_id is None:

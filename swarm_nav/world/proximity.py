@@ -27,7 +27,6 @@ class ProximitySensors:
         self._half = 0.5 * float(arena_side_m)
         self._radius = float(radius_m)
         angles = np.radians(np.asarray(params.angles_deg, dtype=np.float64))
-        self._angles = angles
         self._sensor_dirs = np.exp(1j * angles)[None, :]
         # Beyond this centre distance a disc is out of reach of every ray of the other robot.
         self._reach = self._range + 2.0 * self._radius
