@@ -7,6 +7,9 @@ the WebSocket server and its protocol are Foxglove's own code; no apt ROS is nee
   carry), so Foxglove decodes every message itself.
 - Subscriptions are raw (`raw=True`): the CDR bytes go to the client as DDS delivered them, with
   no conversion; their QoS adapts to the publishers' offers, as the recorder's does.
+- Latched topics: a topic whose publishers offer transient-local durability (`/map`) keeps
+  its last message, sent to every client that subscribes later (foxglove_ws.Viewers), as
+  ROS gives a late subscriber the last message of a transient-local publisher.
 - Time: the server advertises the `time` capability and broadcasts the newest /clock, and every
   message is logged at that sim time, so Foxglove's timeline, plots and marker stamps all run
   on the trial's sim time (foxglove_bridge does the same with use_sim_time). Before the first
@@ -37,13 +40,12 @@ from swarm_nav.nodes.drain import (
     run_node,
     teardown,
 )
-from swarm_nav.nodes.foxglove_ws import DEFAULT_PORT, ros2msg_channel, start_server
+from swarm_nav.nodes.foxglove_ws import DEFAULT_PORT, Viewers, ros2msg_channel, start_server
 from swarm_nav.nodes.message_types import message_class
 from swarm_nav.nodes.qos import adapted_policies, subscription_qos
 from swarm_nav.nodes.ros_params import declare
 from swarm_nav.record import cdr, schema
 
-EXIT_BAD_CONFIG = 2
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 
 
@@ -65,7 +67,8 @@ class FoxgloveBridgeNode(Node):
         self.skipped: set[str] = set()
         self.sim_time_ns = 0
         self.forwarded = 0
-        self.server = start_server(self.host, self.port)
+        self.viewers = Viewers()  # latched channels (/map) reach viewers that join late
+        self.server = start_server(self.host, self.port, self.viewers)
         self.loop = DrainLoop(self, stop)
         self.get_logger().info(f"serving Foxglove WebSocket on ws://{self.host}:{self.port}")
 
@@ -90,12 +93,15 @@ class FoxgloveBridgeNode(Node):
                 self._skip(topic, str(exc))
                 continue
             channel = ros2msg_channel(topic, type_name, definition)
-            forward: Callable[[bytes], None] = (
-                self._on_clock if type_name == CLOCK_TYPE else self._forwarder(channel))
-            if type_name == CLOCK_TYPE:
-                self.clock_channel = channel
             reliable, transient = adapted_policies(
                 i for i in infos if i.topic_type == type_name)
+            if transient:
+                self.viewers.latch(channel)
+            forward: Callable[[bytes], None] = (
+                self._on_clock if type_name == CLOCK_TYPE
+                else self._forwarder(channel, latched=transient))
+            if type_name == CLOCK_TYPE:
+                self.clock_channel = channel
             self.create_subscription(msg_type, topic, forward,
                                      subscription_qos(reliable, transient, self.qos_depth),
                                      raw=True)
@@ -104,7 +110,12 @@ class FoxgloveBridgeNode(Node):
 
     # --- forwarding ---------------------------------------------------------------------------
 
-    def _forwarder(self, channel: Any) -> Callable[[bytes], None]:
+    def _forwarder(self, channel: Any, latched: bool = False) -> Callable[[bytes], None]:
+        if latched:  # kept for a viewer that subscribes later (foxglove_ws.Viewers)
+            def forward_latched(data: bytes) -> None:
+                self.viewers.log(channel, data, self.sim_time_ns)
+                self.forwarded += 1
+            return forward_latched
         log = channel.log
 
         def forward(data: bytes) -> None:

@@ -26,14 +26,40 @@ def ros2msg_channel(topic: str, type_name: str, definition: str) -> foxglove.Cha
         schema=foxglove.Schema(name=type_name, encoding=ENCODING, data=definition.encode()))
 
 
-class FirstSubscription(foxglove.ServerListener):
-    """Set once a client has subscribed to some channel (a replay waits for its viewer)."""
+class Viewers(foxglove.ServerListener):
+    """What the server's clients have asked for, and latched channels for late viewers.
+
+    - `first_subscription` is set once any client has subscribed to a channel (a replay waits
+      for its viewer before it starts).
+    - A latched channel is one whose ROS publishers offer transient-local durability (`/map`):
+      ROS hands its last message to a subscriber that joins late, and Foxglove, which connects
+      whenever its user opens it, expects the same. `log()` keeps the last message of a
+      latched channel, and a client that subscribes to it is sent that message at once, with
+      its original log time. The SDK logs to every subscriber of a channel, so a client
+      already subscribed receives that message again (the same map, the same time: Foxglove
+      shows it once).
+    """
 
     def __init__(self) -> None:
-        self.event = threading.Event()
+        self.first_subscription = threading.Event()
+        self._latched: dict[int, foxglove.Channel] = {}
+        self._last: dict[int, tuple[bytes, int]] = {}
 
-    def on_subscribe(self, client, channel) -> None:
-        self.event.set()
+    def latch(self, channel: foxglove.Channel) -> None:
+        self._latched[channel.id()] = channel
+
+    def log(self, channel: foxglove.Channel, data: bytes, log_time: int) -> None:
+        """channel.log, and the message kept first if the channel is latched (a client that
+        subscribes between the two gets it twice, never not at all)."""
+        if channel.id() in self._latched:
+            self._last[channel.id()] = (data, log_time)
+        channel.log(data, log_time=log_time)
+
+    def on_subscribe(self, client, channel) -> None:  # the SDK's thread
+        self.first_subscription.set()
+        last = self._last.get(channel.id)
+        if last is not None:
+            self._latched[channel.id].log(last[0], log_time=last[1])
 
 
 def start_server(host: str, port: int,

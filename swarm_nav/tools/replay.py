@@ -268,8 +268,9 @@ def serve_foxglove(bag: str | os.PathLike[str], port: int, rate: float = 1.0,
     the recorded CDR bytes, each message at its log time, paced by the log times / rate. The
     server's time is the bag's log time. Playback starts `delay_s` after the first client
     subscribes (Foxglove subscribes to its panels' topics one after the other), so a viewer
-    that connects late misses nothing. No rclpy."""
-    from swarm_nav.nodes.foxglove_ws import FirstSubscription, ros2msg_channel, start_server
+    that connects late misses nothing; a topic recorded as transient local (/map) is latched
+    for a client that subscribes after its message went out (foxglove_ws.Viewers). No rclpy."""
+    from swarm_nav.nodes.foxglove_ws import Viewers, ros2msg_channel, start_server
     from swarm_nav.record.schema import message_definition
 
     if not rate > 0:
@@ -292,9 +293,12 @@ def serve_foxglove(bag: str | os.PathLike[str], port: int, rate: float = 1.0,
             channels[topic] = ros2msg_channel(topic, meta.type, definition)
         if not channels:
             raise ToolError("nothing to serve: no selected topic has a message definition")
-        listener = FirstSubscription()
+        viewers = Viewers()
+        for topic in channels:  # a recorded transient-local topic stays latched
+            if replay_qos(info.topics[topic].offered_qos_profiles).transient_local:
+                viewers.latch(channels[topic])
         try:
-            server = start_server(host, port, listener)
+            server = start_server(host, port, viewers)
         except ValueError as exc:
             raise ToolError(str(exc)) from None
         try:
@@ -302,12 +306,12 @@ def serve_foxglove(bag: str | os.PathLike[str], port: int, rate: float = 1.0,
                       f"on {len(channels)} topics at rate {rate:g} on ws://{host}:{port}"
                       + (", looping" if loop else "") + "; waiting for a Foxglove client\n")
             out.flush()
-            while not listener.event.wait(0.2):
+            while not viewers.first_subscription.wait(0.2):
                 pass
             time.sleep(max(0.0, delay_s))
 
             def send(message: BagMessage) -> None:
-                channels[message.topic].log(message.data, log_time=message.log_time_ns)
+                viewers.log(channels[message.topic], message.data, message.log_time_ns)
                 server.broadcast_time(message.log_time_ns)
 
             started = time.monotonic()

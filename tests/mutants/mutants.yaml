@@ -258,3 +258,10 @@
   original: "            self._wait_for_first_answers(frames)"
   mutated: "            pass"
   tests: ["tests/system/test_world_node.py::test_realtime_trial_starts_only_once_every_robot_has_answered"]
+
+- id: foxglove-map-not-latched
+  why: a Foxglove client that subscribes after /map went out is never sent it (live and replay)
+  file: swarm_nav/nodes/foxglove_ws.py
+  original: "        if last is not None:\n"
+  mutated: "        if False:\n"
+  tests: [tests/system/test_map_viewers.py]

@@ -1,13 +1,12 @@
 """The live view with a real WebSocket client: run_experiment.py --live serves a running trial to
 Foxglove through the bridge node (foxglove-sdk), and `swarm-nav bag replay --foxglove` a bag.
 
-The client is the `websockets` package speaking the SDK's `foxglove.sdk.v1` subprotocol, as
-Foxglove does: it reads serverInfo and the advertised channels, subscribes, and decodes the
-binary message frames (op 0x01, subscription id u32, log time u64, payload) with the project's
-own CDR codec. Misbehaving clients (garbage, an abrupt disconnect mid-stream, a subscription to
-a channel that does not exist) must not disturb the trial: the paced lockstep trial ends as it
-would have, and its /world/state stream is identical, byte for byte, to the same trial run
-without --live and unpaced.
+The client (foxglove_client.py) is the `websockets` package speaking the SDK's
+`foxglove.sdk.v1` subprotocol, as Foxglove does; the tests decode what it receives with the
+project's own CDR codec. Misbehaving clients (garbage, an abrupt disconnect mid-stream, a
+subscription to a channel that does not exist) must not disturb the trial: the paced lockstep
+trial ends as it would have, and its /world/state stream is identical, byte for byte, to the
+same trial run without --live and unpaced.
 """
 
 from __future__ import annotations
@@ -18,34 +17,23 @@ import hashlib
 import json
 import signal
 import socket
-import struct
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 import waits
-import websockets
+from foxglove_client import TIME, connect, free_port, handshake, messages, subscribe
 from tools_runs import REPO, default_sigint, swarm_nav, swarm_nav_bg, tool_env
 
 from swarm_nav.record import cdr
 from swarm_nav.record.reader import read_bag
 
-SUBPROTOCOL = "foxglove.sdk.v1"
 # A 6-robot trial D cannot finish: 4 m arena (D needs > 41 s to cross it), 15 s of sim time.
 # --rate 4 paces it to about 4 s of wall time, long enough for the clients below.
 OVERRIDES = ("arena.side_m=4.0", "timing.time_limit_s=15")
 RATE = 4.0
 PERIOD_S = 0.1
-MESSAGE_DATA = 0x01
-TIME = 0x02
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def experiment(out: Path, *extra: str) -> subprocess.Popen:
@@ -78,54 +66,7 @@ def digest(payloads) -> str:
     return h.hexdigest()
 
 
-# --- the client -------------------------------------------------------------------------------
-
-async def connect(port: int, timeout_s: float = 30.0):
-    """A connection, retried while the server is still starting (refused)."""
-    deadline = time.monotonic() + timeout_s
-    while True:
-        try:
-            return await websockets.connect(f"ws://127.0.0.1:{port}",
-                                            subprotocols=[SUBPROTOCOL], max_size=None,
-                                            open_timeout=10)
-        except OSError:
-            if time.monotonic() > deadline:
-                raise
-            await asyncio.sleep(0.1)
-
-
-async def handshake(ws, wanted: set[str], timeout_s: float = 30.0) -> tuple[dict, dict]:
-    """serverInfo, then advertisements until every topic in `wanted` is advertised."""
-    info = json.loads(await asyncio.wait_for(ws.recv(), timeout_s))
-    channels: dict[str, dict] = {}
-    deadline = time.monotonic() + timeout_s
-    while not wanted <= channels.keys():
-        frame = await asyncio.wait_for(ws.recv(), max(0.1, deadline - time.monotonic()))
-        if isinstance(frame, str):
-            msg = json.loads(frame)
-            if msg.get("op") == "advertise":
-                channels.update({c["topic"]: c for c in msg["channels"]})
-    return info, channels
-
-
-async def subscribe(ws, subscriptions: dict[int, int]) -> None:
-    await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
-        {"id": sub_id, "channelId": channel_id} for sub_id, channel_id in subscriptions.items()]}))
-
-
-async def messages(ws, sub_id: int, count: int,
-                   timeout_s: float = 30.0) -> list[tuple[int, bytes]]:
-    """`count` message frames of subscription `sub_id`: (log time, payload)."""
-    got = []
-    deadline = time.monotonic() + timeout_s
-    while len(got) < count:
-        frame = await asyncio.wait_for(ws.recv(), max(0.1, deadline - time.monotonic()))
-        if isinstance(frame, bytes) and frame[0] == MESSAGE_DATA:
-            sid, log_time = struct.unpack_from("<IQ", frame, 1)
-            if sid == sub_id:
-                got.append((log_time, frame[13:]))
-    return got
-
+# --- the tests' use of it ---------------------------------------------------------------------
 
 async def watch_live_trial(port: int) -> dict:
     wanted = {"/world/state", "/world/markers", "/swarm/tx", "/clock", "/experiment/events"}
