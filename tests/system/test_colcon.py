@@ -254,3 +254,48 @@ def test_default_trial_runs_from_install_and_equals_the_venv(workspace: Workspac
     assert venv.outcome == data["outcome"] == "reached"
     assert venv.ticks == data["ticks"]
     assert venv.time_to_target_s == data["time_to_target_s"]
+
+
+# docs/plugins.md, "In a colcon workspace": the example plugin as an overlay of the workspace.
+PLUGIN_BUILD = ("colcon build --base-paths src/swarm_nav/examples/swarm_nav_example_plugin "
+                "--build-base build_plugins --install-base install_plugins")
+PLUGIN_SOURCE = "source install_plugins/setup.bash"
+
+
+def test_plugins_doc_shows_these_commands() -> None:
+    doc = (REPO / "docs" / "plugins.md").read_text()
+    for line in (PLUGIN_BUILD, PLUGIN_SOURCE):
+        assert line in doc, f"docs/plugins.md lacks the line: {line}"
+
+
+def test_example_plugin_builds_as_an_overlay_and_its_robots_run_it_from_there(
+        workspace: Workspace) -> None:
+    """The example plugin built by colcon over the workspace; a trial of it beside can, as
+    real ROS processes started from the sourced overlay: the robots import the plugin from
+    install_plugins/ (not the virtualenv's editable install of this checkout) and swarm_nav
+    from install/, and the trial equals the in-process run of this process, tick for tick."""
+    build = workspace.run_sourced(PLUGIN_BUILD, timeout=BUILD_TIMEOUT_S)
+    output = build.stdout + build.stderr
+    assert build.returncode == 0 and "Summary: 1 package finished" in output, output[-3000:]
+    (site,) = (workspace.root / "install_plugins" / "swarm_nav_example_plugin" / "lib").glob(
+        "python3*/site-packages")
+    plugin = site / "swarm_nav_example_plugin"
+    out = workspace.root / "plugin_run"
+    result = workspace.run_sourced(
+        f"{PLUGIN_SOURCE} && exec python run_experiment.py --out {out} --quiet --no-plots "
+        "--backend processes --set algorithms=[can,gradient_follower] --set populations=[3] "
+        "--set placement.arrangements=[0] --set timing.time_limit_s=60",
+        env=dict(workspace.env, PYTHONVERBOSE="1"), cwd=workspace.src, timeout=600)
+    assert result.returncode == 0, result.stderr[-5000:]
+    (trial,) = (out / "trials").glob("gradient_follower-*")
+    data = json.loads((trial / "trial.json").read_text())
+    assert data["problems"] == [], data["problems"]
+    trace = (trial / "logs" / "launcher.log").read_text(errors="replace")
+    assert imported(trace, plugin, "gradient"), "the robots did not import the overlay's plugin"
+    assert f"{REPO / 'examples' / 'swarm_nav_example_plugin'}{os.sep}" not in trace
+    assert swarm_nav_roots(trace, workspace) == {install_package(workspace)}
+    experiment = load_experiment(out / "config.yaml")
+    here = run_trial(experiment.world_params(), experiment.controller_params(data["algorithm"]),
+                     roster_from_dicts(data["roster"]), data["seed"])
+    assert (here.outcome, here.ticks, here.time_to_target_s) == (
+        data["outcome"], data["ticks"], data["time_to_target_s"])
