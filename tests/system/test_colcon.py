@@ -13,6 +13,7 @@ The workspace is built once for the module (about 20 s) and everything stays in 
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import re
@@ -292,7 +293,8 @@ def test_example_plugin_builds_as_an_overlay_and_its_robots_run_it_from_there(
     assert data["problems"] == [], data["problems"]
     trace = (trial / "logs" / "launcher.log").read_text(errors="replace")
     assert imported(trace, plugin, "gradient"), "the robots did not import the overlay's plugin"
-    assert f"{REPO / 'examples' / 'swarm_nav_example_plugin'}{os.sep}" not in trace
+    venv_plugin = Path(importlib.util.find_spec("swarm_nav_example_plugin").origin).parent
+    assert f"{venv_plugin}{os.sep}" not in trace  # make setup's editable install of it
     assert swarm_nav_roots(trace, workspace) == {install_package(workspace)}
     experiment = load_experiment(out / "config.yaml")
     here = run_trial(experiment.world_params(), experiment.controller_params(data["algorithm"]),
