@@ -82,8 +82,11 @@ demo: setup
 	$(PY) run_experiment.py
 
 # The one test command (README, .ci/run): ruff runs inside the suite (tests/unit/test_lint.py).
+# Two test processes (pytest-xdist), each taking whole files (--dist loadfile: a module's
+# fixtures are built once, in one process); the 15 slowest tests are listed at the end.
+TEST_WORKERS ?= 2
 test: setup
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --durations=15
 
 test-unit: setup
 	$(PY) -m pytest tests/unit
