@@ -93,6 +93,7 @@ class RecoveryReport:
     messages_per_topic: dict[str, int] = field(default_factory=dict)
     start_ns: int | None = None
     end_ns: int | None = None
+    bytes_before: int = 0  # the file's size before recovery
     bytes_dropped: int = 0  # torn tail: the partial chunk (or record) after the last whole one
     stop_reason: str = ""
 
