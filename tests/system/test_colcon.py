@@ -263,6 +263,12 @@ PLUGIN_BUILD = ("colcon build --base-paths src/swarm_nav/examples/swarm_nav_exam
 PLUGIN_SOURCE = "source install_plugins/setup.bash"
 
 
+def not_verbose(stderr: str) -> str:
+    """What a process wrote to stderr but for PYTHONVERBOSE's import trace."""
+    return "\n".join(line for line in stderr.splitlines()
+                     if not line.startswith(("#", "import ", "    ")))[-5000:]
+
+
 def test_plugins_doc_shows_these_commands() -> None:
     doc = (REPO / "docs" / "plugins.md").read_text()
     for line in (PLUGIN_BUILD, PLUGIN_SOURCE):
@@ -272,9 +278,10 @@ def test_plugins_doc_shows_these_commands() -> None:
 def test_example_plugin_builds_as_an_overlay_and_its_robots_run_it_from_there(
         workspace: Workspace) -> None:
     """The example plugin built by colcon over the workspace; a trial of it beside can, as
-    real ROS processes started from the sourced overlay: the robots import the plugin from
-    install_plugins/ (not the virtualenv's editable install of this checkout) and swarm_nav
-    from install/, and the trial equals the in-process run of this process, tick for tick."""
+    real ROS processes started from the sourced overlay: D's robot process imports the plugin
+    from install_plugins/ (not the virtualenv's editable install of this checkout) and
+    swarm_nav from install/, and the trial equals the in-process run of this process, tick for
+    tick."""
     build = workspace.run_sourced(PLUGIN_BUILD, timeout=BUILD_TIMEOUT_S)
     output = build.stdout + build.stderr
     assert build.returncode == 0 and "Summary: 1 package finished" in output, output[-3000:]
@@ -283,16 +290,17 @@ def test_example_plugin_builds_as_an_overlay_and_its_robots_run_it_from_there(
     plugin = site / "swarm_nav_example_plugin"
     out = workspace.root / "plugin_run"
     result = workspace.run_sourced(
-        f"{PLUGIN_SOURCE} && exec python run_experiment.py --out {out} --quiet --no-plots "
+        f"cd {workspace.root} && {PLUGIN_SOURCE} && cd {workspace.src} && "
+        f"exec python run_experiment.py --out {out} --quiet --no-plots "
         "--backend processes --set algorithms=[can,gradient_follower] --set populations=[3] "
         "--set placement.arrangements=[0] --set timing.time_limit_s=60",
         env=dict(workspace.env, PYTHONVERBOSE="1"), cwd=workspace.src, timeout=600)
-    assert result.returncode == 0, result.stderr[-5000:]
+    assert result.returncode == 0, not_verbose(result.stderr)
     (trial,) = (out / "trials").glob("gradient_follower-*")
     data = json.loads((trial / "trial.json").read_text())
     assert data["problems"] == [], data["problems"]
-    trace = (trial / "logs" / "launcher.log").read_text(errors="replace")
-    assert imported(trace, plugin, "gradient"), "the robots did not import the overlay's plugin"
+    trace = (trial / "logs" / "robot_01.log").read_text(errors="replace")  # D, the plugin's
+    assert imported(trace, plugin, "gradient"), "D did not import the overlay's plugin"
     venv_plugin = Path(importlib.util.find_spec("swarm_nav_example_plugin").origin).parent
     assert f"{venv_plugin}{os.sep}" not in trace  # make setup's editable install of it
     assert swarm_nav_roots(trace, workspace) == {install_package(workspace)}
