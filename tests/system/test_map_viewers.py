@@ -7,12 +7,12 @@ replay --foxglove`) latch a transient-local topic (nodes/foxglove_ws.py Viewers)
 subscribes after /map went out still receives it, with its original log time.
 
 Each test makes a first client receive /map (so the server has certainly sent it) before a
-second client subscribes; the second must then receive the same bytes at the same log time,
-and both must equal the /map the bag recorded. Neither test races the trial or the replay: the
-trial cannot end by itself in less than 15 s of wall time (paced at rate 1, it starts D and T in
-opposite corners 2.4 m apart and D drives at most 0.129 m/s) and is stopped with Ctrl-C once
-the clients are done; the replay of 5 s of sim time at rate 0.05 lasts 100 s and is stopped the
-same way.
+second client subscribes; the second must then receive the same bytes at the same log time:
+the map file's grid as the world encodes it (in the replay: the /map the bag recorded).
+Neither test races the trial or the replay: the trial cannot end by itself in less than 15 s
+of wall time (paced at rate 1, it starts D and T in opposite corners 2.4 m apart and D drives
+at most 0.129 m/s) and is stopped with Ctrl-C once the clients are done; the replay of 5 s of
+sim time at rate 0.05 lasts 100 s and is stopped the same way.
 """
 
 from __future__ import annotations
@@ -27,6 +27,9 @@ import waits
 from foxglove_client import connect, free_port, handshake, messages, subscribe
 from mcap.reader import make_reader
 from tools_runs import REPO, default_sigint, swarm_nav_bg, tool_env
+
+from swarm_nav.core.rosmap import load_map
+from swarm_nav.record.mapgrid import encode_occupancy_grid
 
 MAP_RUN = ["--config", "config/maps/run_cluttered.yaml", "--set", "algorithms=[can]",
            "--set", "populations=[3]", "--set", "repeats=1",
@@ -77,8 +80,10 @@ def test_a_late_live_viewer_still_gets_the_map(tmp_path) -> None:
         [(code, _, stderr)] = waits.stop_output(proc, timeout_s=120)
     assert code == 130, stderr[-3000:]  # stopped by the Ctrl-C above, as the test meant
     assert late == early
-    _, data = recorded_map(out)
-    assert early[1] == data  # what Foxglove got is what the world published and the bag holds
+    # What Foxglove got is the world's /map: the map file's grid, as the world node encodes it.
+    # (Not the bag's: Ctrl-C may come before the recorder has been handed the transient-local
+    # message; test_map_runs.py checks what a bag records.)
+    assert early[1] == encode_occupancy_grid(load_map(REPO / "config" / "maps" / "cluttered.yaml"))
     (trial_json,) = out.glob("trials/*/trial.json")
     assert waits.out_of_order_exits(json.loads(trial_json.read_text())) == {}
 
