@@ -10,8 +10,8 @@ import math
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from swarm_nav_msgs.msg import NavMessage
 
 TOPIC = "/swarm/tx"
@@ -82,7 +82,8 @@ def talk(sender_id: int) -> None:
                                emitting=True, cardinality=1, freshness=count, distance_m=0.5))
 
     node.create_timer(0.05, publish)
-    rclpy.spin(node)
+    while True:  # until Ctrl-C (a KeyboardInterrupt between two waits)
+        rclpy.spin_once(node, timeout_sec=0.1)
 
 
 def listen(expected_sender: int) -> int:
@@ -90,7 +91,7 @@ def listen(expected_sender: int) -> int:
     got: list[NavMessage] = []
     node.create_subscription(NavMessage, TOPIC, got.append, 10)
     print("READY", flush=True)
-    while rclpy.ok() and not got:
+    while not got:
         rclpy.spin_once(node, timeout_sec=0.1)
     msg = got[0]
     print(f"RECEIVED sender={msg.sender_id} tick={msg.tick} distance={msg.distance_m}", flush=True)
@@ -99,15 +100,17 @@ def listen(expected_sender: int) -> int:
 
 def main() -> int:
     verb, arg = sys.argv[1], int(sys.argv[2])
-    rclpy.init()
+    # Python's own SIGINT handling, not rclpy's: rclpy's handler shuts the context down from the
+    # signal, and a spin between its ok() check and its wait set then raises RCLError ("the
+    # given context is not valid"), seen once under load (s16-burn-1). A KeyboardInterrupt
+    # lands between two waits of at most 0.1 s instead, and is a clean stop.
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     try:
         if verb == "talk":
             talk(arg)
             return 0
         return listen(arg)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        # Ctrl-C lands either in Python code (KeyboardInterrupt) or, through rclpy's own
-        # handler, in spin() as a shut-down context: both are a clean stop.
+    except KeyboardInterrupt:
         return 0
     finally:
         rclpy.try_shutdown()
