@@ -6,16 +6,14 @@
 
 - id: world-unknown-sender-kept
   why: a /swarm/tx message from an unknown sender is no longer dropped and counted
-  file: swarm_nav/nodes/world_node.py
-  original: |
-    self.drops.add("unknown_sender")
-  mutated: |
-    pass
+  file: swarm_nav/world/lockstep.py
+  original: "            self.drops.add(UNKNOWN_SENDER)\n"
+  mutated: "            pass\n"
   tests: [tests/system/test_world_node.py::test_forged_tx_and_cmd_vel_are_dropped_and_counted]
 
 - id: world-bad-stamp-taken
   why: a cmd_vel stamped between two ticks is taken as the command of the tick
-  file: swarm_nav/nodes/world_node.py
+  file: swarm_nav/world/lockstep.py
   original: "        if rest:\n"
   mutated: "        if False:\n"
   tests: [tests/system/test_world_node.py::test_forged_tx_and_cmd_vel_are_dropped_and_counted]
@@ -81,8 +79,8 @@
 - id: world-node-other-seed
   why: world_node seeds its World differently from the in-process runner
   file: swarm_nav/nodes/world_node.py
-  original: "World(self.params, self.roster, self.seed)"
-  mutated: "World(self.params, self.roster, self.seed + 1)"
+  original: "World(self.params, self.roster, self.settings.seed,"
+  mutated: "World(self.params, self.roster, self.settings.seed + 1,"
   tests: [tests/system/test_orchestrator.py::test_same_trial_twice_and_under_load_and_in_process_give_one_trajectory]
 
 # --- more, in core/, world/, controllers/, nodes/ and experiment/ -----------------------------
@@ -96,9 +94,9 @@
 
 - id: core-robots-share-one-stream
   why: every robot of a trial draws from the same random stream
-  file: swarm_nav/core/seeding.py
-  original: "[int(trial_seed), _ROBOT_TAG, int(robot_id)]"
-  mutated: "[int(trial_seed), _ROBOT_TAG]"
+  file: swarm_nav/core/streams.py
+  original: "derive_key(self.trial_seed, _ROBOT_TAG, self.robot_id, purpose_code(purpose))"
+  mutated: "derive_key(self.trial_seed, _ROBOT_TAG, purpose_code(purpose))"
   tests: [tests/unit/test_navigation_trials.py::test_default_experiment_reaches_target_at_the_documented_time]
 
 - id: world-timeout-a-tick-late
@@ -159,11 +157,9 @@
 
 - id: nodes-world-future-tick-uncounted
   why: a /swarm/tx message for a tick not yet published is no longer counted
-  file: swarm_nav/nodes/world_node.py
-  original: |
-    self.drops.add("future_tick")  # nobody can answer a tick not yet published
-  mutated: |
-    pass
+  file: swarm_nav/world/lockstep.py
+  original: "        elif payload.tick > self.tick:\n            self.drops.add(FUTURE_TICK)\n"
+  mutated: "        elif payload.tick > self.tick:\n            pass\n"
   tests: [tests/system/test_world_node.py::test_forged_tx_and_cmd_vel_are_dropped_and_counted]
 
 - id: nodes-robot-stale-frame-answered
