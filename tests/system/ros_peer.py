@@ -14,6 +14,8 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from swarm_nav_msgs.msg import NavMessage
 
+from swarm_nav.nodes.drain import arm_teardown_deadline
+
 TOPIC = "/swarm/tx"
 PERIOD_NS = 100_000_000
 
@@ -113,6 +115,12 @@ def main() -> int:
     except KeyboardInterrupt:
         return 0
     finally:
+        # Done: what follows is the middleware's teardown, which Fast DDS 2.14 can deadlock
+        # (a talker stopped just as its listener leaves: s17-idle-1 waited 10 s for it and was
+        # SIGKILLed, stderr empty). As in the nodes, the kernel ends such a teardown with
+        # SIGALRM (exit -14), and STOPPING tells the test that everything before it was done.
+        print("STOPPING", file=sys.stderr, flush=True)
+        arm_teardown_deadline()
         rclpy.try_shutdown()
 
 

@@ -27,9 +27,12 @@ def test_nav_message_crosses_processes(ros_env: dict[str, str]) -> None:
         [(listened, out, err)] = waits.stop_output(listener, None, 60)  # ends on its first
     finally:
         [(talked, _, talker_err)] = waits.stop_output(talker, signal.SIGINT, 10)
-    assert listened == 0, err
+    assert listened == 0 or (listened == waits.TEARDOWN_HUNG and "STOPPING" in err), err
     assert "RECEIVED sender=42" in out
-    assert talked in (0, -signal.SIGINT), talker_err
+    # A peer stops on SIGINT (0); its middleware teardown may then hang and be ended by its
+    # deadline (TEARDOWN_HUNG), after it said STOPPING. Anything else is a failure.
+    assert talked == 0 or (talked == waits.TEARDOWN_HUNG and "STOPPING" in talker_err), \
+        (talked, talker_err)
 
 
 def test_other_domain_hears_nothing(ros_env: dict[str, str]) -> None:
