@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import rclpy
 import waits
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import Range
@@ -103,6 +103,10 @@ def test_bad_driver_data_is_dropped_and_counted_and_the_robot_keeps_running(
     node.create_subscription(SensorFrame, f"{NS}/sensors", frames.append, RELIABLE)
     node.create_subscription(Twist, f"{NS}/epuck/cmd_vel",
                              lambda m: twists.append((time.monotonic(), m)), 10)
+    # The robot's own answers, each stamped with the frame it answers (reliable, as it sends).
+    answered: set[int] = set()
+    node.create_subscription(TwistStamped, f"{NS}/cmd_vel",
+                             lambda m: answered.add(_ns(m.header.stamp)), RELIABLE)
     sent = {"nan": 0, "old": 0}
 
     def publish_all(k: int, silent: set[int], clean: bool = False) -> None:
@@ -167,6 +171,13 @@ def test_bad_driver_data_is_dropped_and_counted_and_the_robot_keeps_running(
         deadline = time.monotonic() + 10
         while len(frames) < settled and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
+        # The frames the robot is held to answer: every one up to the last seen here, once its
+        # answer to that one has come back (the bridge goes on building frames until it is
+        # stopped, together with the robot: those after it may go unanswered).
+        held = list(frames)
+        waits.wait_until(lambda: _ns(held[-1].header.stamp) in answered, 20,
+                         "the robot's answer to the last frame seen", robot,
+                         step=lambda: executor.spin_once(timeout_sec=0.05))
     finally:
         outs = [out for _, out, _ in waits.stop_output([robot, bridge], signal.SIGINT, 40)]
         node.destroy_node()
@@ -191,13 +202,20 @@ def test_bad_driver_data_is_dropped_and_counted_and_the_robot_keeps_running(
     assert any(f.proximity_m[0] == GOOD for f in late)  # while the others still talk
     # The robot answered every frame: its commands kept reaching the driver after ps3 stopped.
     robot_summary = json.loads((tmp_path / "robot.json").read_text())
-    assert robot_summary["ticks"] >= len(frames) - 1 and robot_summary["ticks"] > 20
+    stamps = [_ns(f.header.stamp) for f in held]
+    first = next(i for i, s in enumerate(stamps) if s in answered)  # our reader matched by then
+    assert [s for s in stamps[first:] if s not in answered] == []
+    assert robot_summary["ticks"] >= len(stamps) - first and robot_summary["ticks"] > 20
     assert sum(1 for when, _ in twists if when > silent_since + 0.5) >= 5
     assert any(f.receptions and f.receptions[0].message.sender_id == 0 for f in frames)
 
 
 def _stamp(k: int):
     return rclpy.time.Time(nanoseconds=1_000_000_000 + k * 50_000_000).to_msg()
+
+
+def _ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def _secs(stamp) -> float:
