@@ -13,7 +13,8 @@
     python run_experiment.py --config study.yaml --check   # validate only: nothing run or written
 
 Exit codes: 0 the trials ran (whatever their outcomes), 1 runtime failure or a --verify
-without agreement, 2 bad config or usage (nothing started, nothing written), 130 interrupted.
+without agreement, 2 bad config or usage, or a --resume whose trials this code does not
+reproduce (nothing started, nothing written), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import shutil
 import signal
 import socket
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -73,7 +75,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                              "agree tick by tick (= --set runtime.verify=K)")
     parser.add_argument("--resume", type=Path, default=None, metavar="DIR",
                         help="continue the sweep in DIR: its config.yaml, its finished trials "
-                             "kept, the rest (interrupted ones too) run")
+                             "kept, the rest (interrupted ones too) run; its shortest finished "
+                             "trial runs again first, and code that does not reproduce it exits 2")
     parser.add_argument("--cluster", default=None, metavar="ADDRESS",
                         help="run the trials on a Dask scheduler (tcp://host:8786), or on a "
                              "local cluster of N worker processes (local:N)")
@@ -382,7 +385,13 @@ def main(argv: list[str] | None = None) -> int:
 
     # Imported late: a bad config is reported without loading the heavier modules.
     from swarm_nav.experiment import supervisor
-    from swarm_nav.experiment.sweep import run_sweep, runtime_options, trial_specs, write_summaries
+    from swarm_nav.experiment.sweep import (
+        recheck_resumed,
+        run_sweep,
+        runtime_options,
+        trial_specs,
+        write_summaries,
+    )
     from swarm_nav.experiment.verify import format_report, verify_sample
 
     cluster = None
@@ -411,7 +420,21 @@ def main(argv: list[str] | None = None) -> int:
             n: math.ceil(design.max_pairs / max(1, len(experiment.arrangements(n))))
             for n in experiment.config.populations})
     options = runtime_options(experiment)
-    if not resumed:
+    if resumed:
+        # The code must compute the trajectories the run's trials were computed with: one of
+        # them (the shortest) runs again before anything is added or written.
+        try:
+            with tempfile.TemporaryDirectory(prefix="swarm_nav-recheck-") as scratch:
+                differs = recheck_resumed(specs, out_dir, experiment, Path(scratch))
+        except KeyboardInterrupt:  # nothing was added or written yet
+            if cluster is not None:
+                cluster.close()
+            return 130
+        if differs is not None:
+            if cluster is not None:
+                cluster.close()
+            return error(f"error: --resume {out_dir}: {differs}")
+    else:
         (out_dir / "config.yaml").write_text(
             yaml.safe_dump(experiment.resolved, sort_keys=False))
     session = {"started": datetime.datetime.now().isoformat(timespec="seconds"),

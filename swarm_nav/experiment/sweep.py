@@ -197,6 +197,45 @@ def finished_result(trial_dir: Path, digest: str) -> dict | None:
     return result
 
 
+# The fields of a trial.json that its trajectory alone decides, whichever backend ran it (the
+# ROS path and the in-process one give the same bits). What a resume checks the code against.
+REPRODUCED_FIELDS = ("outcome", "ticks", "time_to_target_s", "sim_duration_s")
+
+
+def recheck_resumed(specs: Iterable[TrialSpec], out_dir: Path, experiment: Experiment,
+                    scratch: Path) -> str | None:
+    """Before a resumed sweep adds a trial: run again, in-process, the finished trial of out_dir
+    with the fewest ticks (the first by id among equals) and compare what its trajectory
+    decides. A run carried across sessions and machines must be continued by code that
+    computes the same trajectories as the code that began it; the config digest cannot tell
+    (the code is not in the config). None when the trial comes out as it did (or out_dir has
+    no finished trial of a reached or timed-out outcome yet), else the one line to print."""
+    kept = []
+    for spec in specs:
+        result = finished_result(out_dir / "trials" / spec.trial_id, experiment.digest)
+        if result is not None and result.get("outcome") in ("reached", "timeout") \
+                and not result.get("problems"):
+            kept.append((int(result.get("ticks") or 0), spec.trial_id, spec, result))
+    if not kept:
+        return None
+    _, trial_id, spec, before = min(kept, key=lambda k: k[:2])
+    from swarm_nav.experiment.inprocess import run_trial_inprocess
+
+    options = dataclasses.replace(runtime_options(experiment), record=False, live_port=0)
+    again = run_trial_inprocess(spec, scratch / trial_id, options)
+    if before.get("backend") == "inprocess":
+        fields = (*REPRODUCED_FIELDS, "d_path_length_m")
+    else:
+        fields = REPRODUCED_FIELDS
+    differ = [f"{name} {before.get(name)!r} -> {again.get(name)!r}" for name in fields
+              if before.get(name) != again.get(name)]
+    if not differ:
+        return None
+    return (f"this code does not reproduce {out_dir}'s trial {trial_id} ({'; '.join(differ)}): "
+            f"its trajectories differ from the code that ran those trials; continue the run "
+            f"with that code, or start a new run")
+
+
 # --- summaries ----------------------------------------------------------------------------------
 
 def _rounded(value: float | None, digits: int) -> float | None:

@@ -261,3 +261,17 @@
   original: "        if last is not None:\n"
   mutated: "        if False:\n"
   tests: [tests/system/test_map_viewers.py]
+
+- id: resume-recheck-blind
+  why: --resume no longer notices code whose trajectories differ from those of the run's trials
+  file: swarm_nav/experiment/sweep.py
+  original: "    if not differ:\n"
+  mutated: "    if True:\n"
+  tests: [tests/unit/test_sequential_cli.py::test_a_resume_by_code_with_other_trajectories_exits_2_and_changes_nothing]
+
+- id: epuck-robot-skips-a-frame
+  why: the robot node leaves a frame unanswered now and then (every 25th tick)
+  file: swarm_nav/nodes/robot_node.py
+  original: "        self.cmd_pub.publish(cmd)\n"
+  mutated: "        if self.ticks % 25 != 7:\n            self.cmd_pub.publish(cmd)\n"
+  tests: [tests/system/test_epuck_bridge.py::test_bad_driver_data_is_dropped_and_counted_and_the_robot_keeps_running]

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -106,3 +107,47 @@ def test_check_validates_a_resume_and_writes_nothing(study, tmp_path) -> None:
                 "--check")
     assert fresh.returncode == 0 and "at most 24 trial(s)" in fresh.stdout, fresh.stderr
     assert not (tmp_path / "new").exists()
+
+
+# What code that computes other trajectories is, for this test: every robot driven 1 % slower
+# (through the world's one drive entry, looked up on the class at each call). Imported at
+# start-up by the interpreter, as sitecustomize, in the resuming process only.
+SLOWER = '''
+from swarm_nav.world import physics
+
+_drive = physics.ArenaPhysics.drive
+
+
+def drive(self, linear_mps, angular_radps):
+    return _drive(self, linear_mps * 0.99, angular_radps)
+
+
+physics.ArenaPhysics.drive = drive
+'''
+
+
+def test_a_resume_by_code_with_other_trajectories_exits_2_and_changes_nothing(
+        study, tmp_path) -> None:
+    """A run continued in a later session, perhaps on another machine, must be continued by code
+    that computes the trajectories its trials were computed with: --resume runs its shortest
+    finished trial again first, and code that drives the robots differently exits 2 naming
+    that trial, before it adds a trial or a session. The unchanged code resumes (above)."""
+    copy = tmp_path / "run"
+    shutil.copytree(study, copy)
+    for trial in (copy / "trials").iterdir():
+        if int(trial.name.split("-r")[1]) >= 3:
+            shutil.rmtree(trial)
+    before = tree(copy)
+    finished = [json.loads((t / "trial.json").read_text()) for t in (copy / "trials").iterdir()]
+    shortest = min(finished, key=lambda r: (r["ticks"], r["trial_id"]))
+    (tmp_path / "code").mkdir()
+    (tmp_path / "code" / "sitecustomize.py").write_text(SLOWER)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(tmp_path / "code"), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    bad = subprocess.run([sys.executable, str(ROOT / "run_experiment.py"), "--resume", str(copy),
+                          "--quiet", "--no-plots"], capture_output=True, text=True, timeout=300,
+                         cwd=ROOT, env=env)
+    assert bad.returncode == 2, bad.stderr
+    assert f"does not reproduce {copy}'s trial {shortest['trial_id']}" in bad.stderr
+    assert f"ticks {shortest['ticks']} -> " in bad.stderr
+    assert tree(copy) == before
