@@ -7,6 +7,7 @@ Run as `python ros_peer.py talk SENDER_ID` or `python ros_peer.py listen EXPECTE
 from __future__ import annotations
 
 import math
+import signal
 import sys
 
 import rclpy
@@ -84,7 +85,7 @@ def talk(sender_id: int) -> None:
                                emitting=True, cardinality=1, freshness=count, distance_m=0.5))
 
     node.create_timer(0.05, publish)
-    while True:  # until Ctrl-C (a KeyboardInterrupt between two waits)
+    while not STOP:  # until SIGINT
         rclpy.spin_once(node, timeout_sec=0.1)
 
 
@@ -93,32 +94,39 @@ def listen(expected_sender: int) -> int:
     got: list[NavMessage] = []
     node.create_subscription(NavMessage, TOPIC, got.append, 10)
     print("READY", flush=True)
-    while not got:
+    while not got and not STOP:
         rclpy.spin_once(node, timeout_sec=0.1)
+    if not got:
+        return 4
     msg = got[0]
     print(f"RECEIVED sender={msg.sender_id} tick={msg.tick} distance={msg.distance_m}", flush=True)
     return 0 if msg.sender_id == expected_sender else 3
 
 
+# Set by SIGINT. The handler only sets it: an exception raised from a signal lands in whatever
+# Python code runs at that moment, rclpy's executor included, and rclpy is not safe against
+# that. With rclpy's own handler, a spin between its ok() check and its wait set raised
+# RCLError (s16-burn-1); with Python's KeyboardInterrupt, a talker stopped just as its
+# listener left never reached its `finally` (s17-idle-1 and a check run of 19e375d: SIGKILLed
+# after 10 s, no STOPPING). An exception inside rclpy is the likely cause, not proven: a hang
+# of another kind shows up the same way again. The loops look at this between waits of at
+# most 0.1 s.
+STOP: list[int] = []
+
+
 def main() -> int:
     verb, arg = sys.argv[1], int(sys.argv[2])
-    # Python's own SIGINT handling, not rclpy's: rclpy's handler shuts the context down from the
-    # signal, and a spin between its ok() check and its wait set then raises RCLError ("the
-    # given context is not valid"), seen once under load (s16-burn-1). A KeyboardInterrupt
-    # lands between two waits of at most 0.1 s instead, and is a clean stop.
+    signal.signal(signal.SIGINT, lambda signum, _frame: STOP.append(signum))
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     try:
         if verb == "talk":
             talk(arg)
             return 0
         return listen(arg)
-    except KeyboardInterrupt:
-        return 0
     finally:
-        # Done: what follows is the middleware's teardown, which Fast DDS 2.14 can deadlock
-        # (a talker stopped just as its listener leaves: s17-idle-1 waited 10 s for it and was
-        # SIGKILLed, stderr empty). As in the nodes, the kernel ends such a teardown with
-        # SIGALRM (exit -14), and STOPPING tells the test that everything before it was done.
+        # Done: what follows is the middleware's teardown, which Fast DDS 2.14 can deadlock. As
+        # in the nodes, the kernel ends such a teardown with SIGALRM (exit -14), and STOPPING
+        # tells the test that everything before it was done.
         print("STOPPING", file=sys.stderr, flush=True)
         arm_teardown_deadline()
         rclpy.try_shutdown()
