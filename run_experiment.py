@@ -423,17 +423,16 @@ def main(argv: list[str] | None = None) -> int:
     if resumed:
         # The code must compute the trajectories the run's trials were computed with: one of
         # them (the shortest) runs again before anything is added or written.
+        interrupted, differs = False, None
         try:
             with tempfile.TemporaryDirectory(prefix="swarm_nav-recheck-") as scratch:
                 differs = recheck_resumed(specs, out_dir, experiment, Path(scratch))
         except KeyboardInterrupt:  # nothing was added or written yet
+            interrupted = True
+        if interrupted or differs is not None:
             if cluster is not None:
                 cluster.close()
-            return 130
-        if differs is not None:
-            if cluster is not None:
-                cluster.close()
-            return error(f"error: --resume {out_dir}: {differs}")
+            return 130 if interrupted else error(f"error: --resume {out_dir}: {differs}")
     else:
         (out_dir / "config.yaml").write_text(
             yaml.safe_dump(experiment.resolved, sort_keys=False))
