@@ -115,19 +115,41 @@ def plan(rows: Sequence[dict], limit_s: float, design: Design, populations: Sequ
     return StudyPlan(design, results, tuple(out))
 
 
-def repeats_needed(study: StudyPlan, rows: Sequence[dict],
-                   arrangements: dict[int, int]) -> dict[int, int]:
-    """How many repeats each population should have after the next batch: the repeats it has
-    (the highest in its rows, plus one) and, while it runs, enough more for the pairs the
-    plan asks for (a repeat gives one pair per arrangement)."""
+# The outcomes a pair can use (paired.make_pairs: a timeout counts at the limit); a trial
+# that ended otherwise (an error) ends the same way when run again.
+PAIRED_OUTCOMES = ("reached", "timeout")
+
+
+def repeats_needed(study: StudyPlan, rows: Sequence[dict], arrangements: dict[int, int],
+                   baseline: str = BASELINE, candidate: str = CANDIDATE) -> dict[int, int]:
+    """How many repeats each population should have after the next batch (trial_specs runs
+    repeats 0 .. k-1 of every arrangement).
+
+    A running population gets the fewest repeats whose cells (arrangement, repeat) give the
+    plan's target of pairs, a cell counting unless one of its two trials already ended in a way
+    no pair can use (an error); a later repeat stands in for such a cell. A cell not run yet,
+    or run only in part, is still to come: a batch stopped half-way (a session's end) and
+    resumed is finished as planned, not topped up with a batch of its own. Never fewer repeats
+    than the population has trials for."""
     have: dict[int, int] = {}
+    lost: dict[int, set[tuple[int, int]]] = {}
     for r in rows:
-        n = int(r["population"])
-        have[n] = max(have.get(n, 0), int(r["repeat"]) + 1)
+        n, repeat = int(r["population"]), int(r["repeat"])
+        have[n] = max(have.get(n, 0), repeat + 1)
+        if r["algorithm"] in (baseline, candidate) and r.get("outcome") not in PAIRED_OUTCOMES:
+            lost.setdefault(n, set()).add((int(r["arrangement"]), repeat))
     out = {}
     for p in study.populations:
-        extra = math.ceil(p.to_add / max(1, arrangements.get(p.population, 1)))
-        out[p.population] = have.get(p.population, 0) + extra
+        n = p.population
+        k = have.get(n, 0)
+        if p.running:
+            per = max(1, arrangements.get(n, 1))
+            cells = lost.get(n, set())
+            repeats = math.ceil(p.target / per)
+            while repeats * per - sum(1 for _, rep in cells if rep < repeats) < p.target:
+                repeats += 1
+            k = max(k, repeats)
+        out[n] = k
     return out
 
 

@@ -275,3 +275,10 @@
   original: "        self.cmd_pub.publish(cmd)\n"
   mutated: "        if self.ticks % 25 != 7:\n            self.cmd_pub.publish(cmd)\n"
   tests: [tests/system/test_epuck_bridge.py::test_bad_driver_data_is_dropped_and_counted_and_the_robot_keeps_running]
+
+- id: resume-tops-up-a-half-batch
+  why: a batch a session's end stopped half-way is topped up with a batch of its own on resume (the repeats already started counted as done)
+  file: swarm_nav/analysis/sequential.py
+  original: "            repeats = math.ceil(p.target / per)\n"
+  mutated: "            repeats = k + math.ceil(p.to_add / per)\n"
+  tests: [tests/unit/test_sequential.py::test_a_batch_stopped_half_way_is_finished_as_planned_not_topped_up]

@@ -143,6 +143,35 @@ def test_the_rows_are_the_state_across_sessions(tmp_path) -> None:
     assert sequential.read_rows(tmp_path / "nothing") == []
 
 
+def test_a_batch_stopped_half_way_is_finished_as_planned_not_topped_up() -> None:
+    """repeats_needed: what the runner schedules next. A session that ends in the middle of a
+    batch leaves some cells of the batch's repeats run and others not; the resumed batch must
+    end at the look's pair count, as the uninterrupted one does."""
+    truth = (0.0, 0.6)  # population 7, claim (a): nowhere near decided at the first look
+    rows = [r for k in range(10) for r in synthetic_trials(7, k, *truth)]  # look 1: 40 pairs
+
+    def need(rows: list[dict]) -> int:
+        p = sequential.plan(rows, LIMIT, DESIGN, [7])
+        (pop,) = p.populations
+        assert pop.running and pop.target == DESIGN.sizes[1] == 80
+        return sequential.repeats_needed(p, rows, {7: ARRANGEMENTS})[7]
+
+    assert need(rows) == 20  # the second look's 80 pairs: repeats 0-19
+    # the batch stopped half-way: repeats 10-19 ran for two of the four arrangements only
+    half = rows + [r for k in range(10, 20) for r in synthetic_trials(7, k, *truth)
+                   if r["arrangement"] < 2]
+    assert need(half) == 20
+    # a cell whose cardinality trial ended in an error gives no pair: one more repeat
+    broken = [dict(r, outcome="error", time_to_target_s=None)
+              if (r["algorithm"], r["arrangement"], r["repeat"]) == ("cardinality", 1, 3)
+              else r for r in half]
+    assert need(broken) == 21
+    # a cell one of whose trials has not run yet is still to come, not lost
+    pending = [r for r in half
+               if (r["algorithm"], r["arrangement"], r["repeat"]) != ("can", 0, 15)]
+    assert need(pending) == 20
+
+
 def test_design_is_checked() -> None:
     with pytest.raises(ValueError):
         sequential.Design(max_pairs=0, looks=3)

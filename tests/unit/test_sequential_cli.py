@@ -75,6 +75,22 @@ def test_resume_continues_from_the_trials_and_gives_the_same_study(study, tmp_pa
     assert [s["results"] for s in sessions[-2:]] == [24, 24]
 
 
+def test_a_resume_in_the_middle_of_a_batch_finishes_that_batch(study, tmp_path) -> None:
+    """A session stopped half-way through the second batch: arrangement 0 ran its repeats 3-5,
+    arrangement 1 none of them. The resumed study ends with the same trials and plan as the
+    uninterrupted one (not with a third batch on top of the half-run one)."""
+    copy = tmp_path / "run"
+    shutil.copytree(study, copy)
+    for trial in (copy / "trials").iterdir():
+        if int(trial.name.split("-r")[1]) >= 3 and "-a01-" in trial.name:
+            shutil.rmtree(trial)
+    resumed = run("--resume", str(copy), "--quiet", "--no-plots")
+    assert resumed.returncode == 0, resumed.stderr
+    assert summary(copy) == summary(study)
+    assert json.loads((copy / "sequential.json").read_text()) == json.loads(
+        (study / "sequential.json").read_text())
+
+
 def test_usage_errors_exit_2_naming_the_flag(study, tmp_path) -> None:
     bad = run(*TINY, "--max-pairs", "10")
     assert bad.returncode == 2 and "--until-decided" in bad.stderr
