@@ -57,17 +57,29 @@ def test_a_sequential_study_runs_in_batches_to_its_looks(study) -> None:
     assert len(rows) == 24 and {r["repeat"] for r in rows} == {str(k) for k in range(6)}
 
 
-def test_resume_continues_from_the_trials_and_gives_the_same_study(study, tmp_path) -> None:
+def resumed_without(study: Path, tmp_path: Path, never_ran) -> Path:
+    """A copy of the finished study without the trials `never_ran(trial directory name)` picks,
+    resumed: it must end with the uninterrupted study's trials and plan."""
     copy = tmp_path / "run"
     shutil.copytree(study, copy)
-    for trial in (copy / "trials").iterdir():  # the second batch never ran
-        if int(trial.name.split("-r")[1]) >= 3:
+    for trial in (copy / "trials").iterdir():
+        if never_ran(trial.name):
             shutil.rmtree(trial)
     resumed = run("--resume", str(copy), "--quiet", "--no-plots")
     assert resumed.returncode == 0, resumed.stderr
     assert summary(copy) == summary(study)
     assert json.loads((copy / "sequential.json").read_text()) == json.loads(
         (study / "sequential.json").read_text())
+    return copy
+
+
+def repeat_of(trial: str) -> int:
+    return int(trial.split("-r")[1])
+
+
+def test_resume_continues_from_the_trials_and_gives_the_same_study(study, tmp_path) -> None:
+    # the second batch never ran
+    copy = resumed_without(study, tmp_path, lambda trial: repeat_of(trial) >= 3)
     # a finished study resumed runs nothing more
     again = run("--resume", str(copy), "--quiet", "--no-plots")
     assert again.returncode == 0 and summary(copy) == summary(study)
@@ -79,16 +91,7 @@ def test_a_resume_in_the_middle_of_a_batch_finishes_that_batch(study, tmp_path) 
     """A session stopped half-way through the second batch: arrangement 0 ran its repeats 3-5,
     arrangement 1 none of them. The resumed study ends with the same trials and plan as the
     uninterrupted one (not with a third batch on top of the half-run one)."""
-    copy = tmp_path / "run"
-    shutil.copytree(study, copy)
-    for trial in (copy / "trials").iterdir():
-        if int(trial.name.split("-r")[1]) >= 3 and "-a01-" in trial.name:
-            shutil.rmtree(trial)
-    resumed = run("--resume", str(copy), "--quiet", "--no-plots")
-    assert resumed.returncode == 0, resumed.stderr
-    assert summary(copy) == summary(study)
-    assert json.loads((copy / "sequential.json").read_text()) == json.loads(
-        (study / "sequential.json").read_text())
+    resumed_without(study, tmp_path, lambda trial: repeat_of(trial) >= 3 and "-a01-" in trial)
 
 
 def test_usage_errors_exit_2_naming_the_flag(study, tmp_path) -> None:
