@@ -115,9 +115,11 @@ def plan(rows: Sequence[dict], limit_s: float, design: Design, populations: Sequ
     return StudyPlan(design, results, tuple(out))
 
 
-# The outcomes a pair can use (paired.make_pairs: a timeout counts at the limit); a trial
-# that ended otherwise (an error) ends the same way when run again.
+# The outcomes a pair can use (paired.make_pairs: a timeout counts at the limit). A trial that
+# ended otherwise ends the same way when run again (an error), except an interrupted one,
+# which a resume runs again to an outcome.
 PAIRED_OUTCOMES = ("reached", "timeout")
+PENDING_OUTCOMES = (None, "interrupted")
 
 
 def repeats_needed(study: StudyPlan, rows: Sequence[dict], arrangements: dict[int, int],
@@ -136,7 +138,9 @@ def repeats_needed(study: StudyPlan, rows: Sequence[dict], arrangements: dict[in
     for r in rows:
         n, repeat = int(r["population"]), int(r["repeat"])
         have[n] = max(have.get(n, 0), repeat + 1)
-        if r["algorithm"] in (baseline, candidate) and r.get("outcome") not in PAIRED_OUTCOMES:
+        outcome = r.get("outcome")
+        if (r["algorithm"] in (baseline, candidate) and outcome not in PAIRED_OUTCOMES
+                and outcome not in PENDING_OUTCOMES):
             lost.setdefault(n, set()).add((int(r["arrangement"]), repeat))
     out = {}
     for p in study.populations:

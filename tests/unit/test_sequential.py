@@ -170,6 +170,10 @@ def test_a_batch_stopped_half_way_is_finished_as_planned_not_topped_up() -> None
     pending = [r for r in half
                if (r["algorithm"], r["arrangement"], r["repeat"]) != ("can", 0, 15)]
     assert need(pending) == 20
+    interrupted = [dict(r, outcome="interrupted", time_to_target_s=None)
+                   if (r["algorithm"], r["arrangement"], r["repeat"]) == ("can", 0, 15) else r
+                   for r in half]
+    assert need(interrupted) == 20  # run again by the resume: still to come
 
 
 def test_design_is_checked() -> None:
