@@ -340,12 +340,21 @@ def _start_scheduler(base: Path) -> tuple[list[subprocess.Popen], str]:
     scheduler_file = base / "scheduler.json"
     procs = [_start([DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
                      "--scheduler-file", str(scheduler_file)], base / "scheduler.log")]
+
+    def address() -> str | None:
+        # The scheduler creates the file and then writes it: it may exist and still be empty
+        # or half-written (seen once, under load); wait for a whole document with the address.
+        try:
+            return json.loads(scheduler_file.read_text()).get("address")
+        except (OSError, ValueError):
+            return None
+
     try:
-        wait_until(scheduler_file.exists, 120, "the scheduler's address file", proc=procs[0])
+        found = wait_until(address, 120, "the scheduler's address file", proc=procs[0])
     except AssertionError:
         _stop(procs)
         raise AssertionError((base / "scheduler.log").read_text()) from None
-    return procs, json.loads(scheduler_file.read_text())["address"]
+    return procs, found
 
 
 def _start_workers(procs: list[subprocess.Popen], address: str, base: Path,
