@@ -173,7 +173,9 @@ def run_until_decided(experiment: Experiment, out_dir: Path, design, jobs: int,
     """The sequential study: plan from the trials DIR has, run the batch the plan asks for,
     look again, until every population is decided or at its maximum (or a stop). The trials
     are the state (analysis/sequential.py): DIR/sequential.json is the last plan, for
-    reading only. Returns the specs that ran and every result."""
+    reading only. Returns every result and the spec of each (the verify sample is drawn from
+    all of them, whichever session ran a trial: a study resumed when it had already finished
+    runs none)."""
     from swarm_nav.analysis import sequential
     from swarm_nav.experiment.sweep import csv_row, finished_result, run_sweep, trial_specs
 
@@ -186,7 +188,6 @@ def run_until_decided(experiment: Experiment, out_dir: Path, design, jobs: int,
         kept = finished_result(out_dir / "trials" / spec.trial_id, experiment.digest)
         if kept is not None:
             results[kept["trial_id"]] = kept
-    ran: dict[str, object] = {}
     while True:
         rows = [csv_row(r) for r in results.values()]
         plan = sequential.plan(rows, cfg.timing.time_limit_s, design, cfg.populations)
@@ -198,7 +199,6 @@ def run_until_decided(experiment: Experiment, out_dir: Path, design, jobs: int,
         cap = {n: 2 * math.ceil(design.max_pairs / max(1, a)) for n, a in arrangements.items()}
         need = {n: min(k, cap[n]) for n, k in need.items()}
         specs = trial_specs(experiment, repeats=need)
-        ran.update({s.trial_id: s for s in specs})
         before = {k: r.get("outcome") for k, r in results.items()}
         for r in run_sweep(experiment, out_dir, jobs=jobs, stop_event=stop, progress=progress,
                            pool=pool, specs=specs):
@@ -207,7 +207,8 @@ def run_until_decided(experiment: Experiment, out_dir: Path, design, jobs: int,
             print("run_experiment.py: --until-decided: the batch added no trial (every "
                   "population at its cap of repeats): stopping", file=sys.stderr)
             break
-    return list(ran.values()), list(results.values())
+    by_id = {spec.trial_id: spec for spec in ceiling}
+    return [by_id[trial_id] for trial_id in results], list(results.values())
 
 
 def sequential_status(plan) -> str:

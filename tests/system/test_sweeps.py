@@ -218,6 +218,27 @@ def test_resume_of_a_finished_verify_keeps_its_process_run(verified, tmp_path):
     assert {p: p.stat().st_mtime_ns for p in process_dir.rglob("*")} == before
 
 
+def test_a_finished_sequential_study_resumed_verifies_what_earlier_sessions_ran(tmp_path):
+    """--resume of a sequential study that had reached its stopping rule runs no trial; its
+    verify sample is drawn from the trials earlier sessions ran, as the finished session drew
+    it (it used to look their specs up among this session's trials, none, and exit 1 on a
+    KeyError), and the process run that session made is reused."""
+    out = tmp_path / "run"
+    first = run(["--out", str(out), *VERIFY, "--until-decided", "--max-pairs", "4",
+                 "--looks", "1"])
+    assert first.returncode == 0, first.stderr
+    finished = verdict(out)
+    assert finished[0] is True, finished
+    resumed = run(["--resume", str(out)])
+    assert resumed.returncode == 0, resumed.stderr
+    assert "sequential (done" in resumed.stderr, resumed.stderr
+    assert verdict(out) == finished
+    assert "the process run an earlier session finished" in resumed.stderr, resumed.stderr
+    sessions = json.loads((out / "run.json").read_text())["sessions"]
+    assert [s["exit_code"] for s in sessions] == [0, 0]
+    assert sessions[0]["results"] == sessions[1]["results"] > 0
+
+
 def test_verify_reports_the_first_differing_tick(default_runs):
     """compare() against a process run of another trial: the same roster, another seed."""
     (trial_dir,) = (default_runs["processes"] / "trials").iterdir()
