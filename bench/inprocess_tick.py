@@ -40,6 +40,7 @@ garbage collector's share (wall time of its passes) in unwrapped runs.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import gc
 import importlib
 import math
@@ -51,26 +52,41 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _swarm_nav_modules() -> list[str]:
+    return [m for m in sys.modules if m == "swarm_nav" or m.startswith("swarm_nav.")]
+
+
 class Runner:
     """One checkout's swarm_nav, imported on its own (modules of another checkout set aside)."""
 
     def __init__(self, root: Path) -> None:
-        for name in [m for m in sys.modules if m == "swarm_nav" or m.startswith("swarm_nav.")]:
-            del sys.modules[name]
-        sys.path.insert(0, str(root))
-        try:
+        self.root = root
+        self._own: dict[str, object] = {}  # this checkout's swarm_nav modules, by name
+        with self.active():
             self.modules = {name: importlib.import_module(f"swarm_nav.{name}") for name in (
                 "experiment.config", "experiment.sweep", "experiment.inprocess",
                 "world.physics", "world.world", "world.medium", "world.proximity",
                 "world.crowding", "world.referee", "controllers.robots", "core.validation")}
-        finally:
-            sys.path.remove(str(root))
-        self.root = root
         self._load = self.modules["experiment.config"].load_experiment
         self._specs = self.modules["experiment.sweep"].trial_specs
         self._run = self.modules["experiment.inprocess"].run_trial
         self.physics_ns = 0
         self._time_physics(self.modules["world.physics"].ArenaPhysics)
+
+    @contextlib.contextmanager
+    def active(self):
+        """This checkout's swarm_nav in sys.modules (and its root on sys.path) while the block
+        runs: code that imports lazily (the algorithm registry loads its entry points by
+        module name) must find this checkout's modules, not the other's."""
+        for name in _swarm_nav_modules():
+            del sys.modules[name]
+        sys.modules.update(self._own)
+        sys.path.insert(0, str(self.root))
+        try:
+            yield
+        finally:
+            sys.path.remove(str(self.root))
+            self._own = {name: sys.modules.pop(name) for name in _swarm_nav_modules()}
 
     def _time_physics(self, physics) -> None:
         """ArenaPhysics.advance with its substep loop timed (the same calls, in the same order:
@@ -89,6 +105,10 @@ class Runner:
         physics.advance = advance
 
     def specs_for(self, population: int, repeats: int = 1, layout: str = "paper") -> list:
+        with self.active():
+            return self._specs_for(population, repeats, layout)
+
+    def _specs_for(self, population: int, repeats: int, layout: str) -> list:
         if layout == "paper":
             # The paper_fig4 arena holds 12 robots at its density; scale its area with the count.
             config = self.root / "config" / "paper_fig4.yaml"
@@ -103,6 +123,10 @@ class Runner:
 
     def measure(self, specs, ticks: int) -> dict:
         """CPU ms per tick, physics CPU ms per tick and the real-time factor of one round."""
+        with self.active():
+            return self._measure(specs, ticks)
+
+    def _measure(self, specs, ticks: int) -> dict:
         self.physics_ns = 0
         wall = time.perf_counter()
         started = time.process_time()
@@ -142,6 +166,10 @@ class Runner:
         """Inclusive CPU per tick (us) of the tick's main parts: `runs` more runs per part,
         with that part alone wrapped in a timer (so no part's time includes another's timer),
         and the least of them (load on the machine only ever adds)."""
+        with self.active():
+            return self._parts(specs, ticks, runs)
+
+    def _parts(self, specs, ticks: int, runs: int) -> tuple[dict, dict, int, float]:
         # CPU time, not wall time: on a loaded machine a long call's wall time includes the
         # time the process waited for a core. thread_time costs about 1 us a call here; what a
         # wrapped no-op measures (calibrated) is taken off every call.
