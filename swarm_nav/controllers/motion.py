@@ -19,6 +19,10 @@ from swarm_nav.core.types import VelocityCommand
 # every "has this much time passed" comparison allows this much rounding.
 TIME_EPS_S = 1e-9
 
+# VelocityCommand's own __new__ without its Python wrapper (WheelLimits.limit runs every tick).
+_new = tuple.__new__
+_INF = math.inf
+
 Point = tuple[float, float]  # a position in the robot's body frame (x ahead, y to the left), m
 
 
@@ -53,7 +57,8 @@ class WheelLimits:
 
     def limit(self, linear_mps: float, angular_radps: float) -> VelocityCommand:
         """limit_velocity(linear_mps, angular_radps, the limits)."""
-        if not (math.isfinite(linear_mps) and math.isfinite(angular_radps)):
+        # Both finite (a NaN fails every comparison), without two builtin calls.
+        if not (-_INF < linear_mps < _INF and -_INF < angular_radps < _INF):
             return VelocityCommand(0.0, 0.0)
         # Each value limited to [-limit, limit] by two comparisons, which is what
         # min(max(value, -limit), limit) gives, to the sign of a zero, without two builtin
@@ -66,7 +71,7 @@ class WheelLimits:
         if not room > 0.0:
             room = 0.0
         linear = room if linear_mps > room else (-room if linear_mps < -room else linear_mps)
-        return VelocityCommand(linear, angular)
+        return _new(VelocityCommand, (linear, angular))
 
 
 def steer_toward(point: Point, cruise_mps: float, heading_gain: float) -> tuple[float, float]:

@@ -49,6 +49,11 @@ from .navinfo import (
 )
 from .tether import CorrectiveMove
 
+# NamedTuple's own __new__ without its Python wrapper (the fields given in order, all of
+# them): what the mobile robots' step builds every tick (core/types.py).
+_new = tuple.__new__
+_INF = math.inf
+
 
 def _check_step(robot_id: int, frame: SensorFrame, dt_s: float) -> None:
     # Wiring errors, not bad messages: fail loudly instead of steering on someone else's data.
@@ -234,8 +239,8 @@ class _MobileController:
         # The fields always carry the current estimate (useful in the bag); `emitting` alone
         # decides whether it goes on air.
         relay = self.relay
-        return NavPayload(self.robot_id, self.role, tick, emitting, relay.cardinality,
-                          relay.freshness, relay.distance_m, self._behaviour_code)
+        return _new(NavPayload, (self.robot_id, self.role, tick, emitting, relay.cardinality,
+                                 relay.freshness, relay.distance_m, self._behaviour_code))
 
     def _drive(
         self,
@@ -322,8 +327,10 @@ class ForagerController(_MobileController):
             self.tether = None
 
     def step(self, frame: SensorFrame, dt_s: float) -> ControlOutput:
-        _check_step(self.robot_id, frame, dt_s)
-        heard = on_air(frame.receptions)
+        if frame.robot_id != self.robot_id or not 0.0 < dt_s < _INF:
+            _check_step(self.robot_id, frame, dt_s)
+        receptions = frame.receptions
+        heard = on_air(receptions) if receptions else []
         if self.switch is not None and self._sense_density(heard, dt_s):
             self._set_tether()
         relay = self.relay
@@ -340,7 +347,7 @@ class ForagerController(_MobileController):
             started = tether.started - started_before
             tether.advance(command, dt_s)
         self.tally.count(frame.tick, self.mode, started)
-        output = ControlOutput(command, self._payload(frame.tick, relay.emitting))
+        output = _new(ControlOutput, (command, self._payload(frame.tick, relay.emitting)))
         self._travel(command, dt_s)
         return output
 
@@ -451,9 +458,11 @@ class SeekerController(_MobileController):
         return self._rays_toward(point)
 
     def step(self, frame: SensorFrame, dt_s: float) -> ControlOutput:
-        _check_step(self.robot_id, frame, dt_s)
+        if frame.robot_id != self.robot_id or not 0.0 < dt_s < _INF:
+            _check_step(self.robot_id, frame, dt_s)
         self.chosen = None
-        heard = on_air(frame.receptions)
+        receptions = frame.receptions
+        heard = on_air(receptions) if receptions else []
         params = self.params
         if self.rules.relays:
             if self.switch is not None:
@@ -480,7 +489,7 @@ class SeekerController(_MobileController):
         self.tally.count(frame.tick, self.mode)
         self.memory.advance(command, dt_s)
         emitting = params.d_transmits and self.relay.emitting
-        output = ControlOutput(command, self._payload(frame.tick, emitting))
+        output = _new(ControlOutput, (command, self._payload(frame.tick, emitting)))
         self._travel(command, dt_s)
         return output
 

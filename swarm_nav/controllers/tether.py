@@ -51,7 +51,7 @@ class CorrectiveMove:
 
     def observe(self, fresh: Sequence[Reception]) -> None:
         """Compare this tick's comparably fresh messages with the stored reference."""
-        best = lowest_cardinality(fresh)
+        best = lowest_cardinality(fresh) if fresh else None
         if best is not None and (
             self.reference_cardinality is None
             or heard_cardinality(best) <= self.reference_cardinality
