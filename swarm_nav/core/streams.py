@@ -26,6 +26,8 @@ import math
 
 import numpy as np
 
+from swarm_nav.core import libm
+
 _MASK32 = 0xFFFFFFFF
 _M0, _M1 = 0xD2511F53, 0xCD9E8D57  # Philox4x32 multipliers
 _W0, _W1 = 0x9E3779B9, 0xBB67AE85  # Weyl key increments
@@ -206,10 +208,10 @@ class WorldStreams:
         """(additive, relative, bearing, loss) from the output words of `count` links' three
         counters j = 0, 1, 2 (in that order)."""
         a, b = _block_units(block)
-        radius = np.sqrt(-2.0 * np.log1p(-a[:2 * count]))
+        radius = np.sqrt(-2.0 * libm.log1p(-a[:2 * count]))
         angle = b[:2 * count] * (2.0 * math.pi)
-        cos = radius * np.cos(angle)
-        return cos[:count], radius[:count] * np.sin(angle[:count]), cos[count:], a[2 * count:]
+        cos = radius * libm.cos(angle)
+        return cos[:count], radius[:count] * libm.sin(angle[:count]), cos[count:], a[2 * count:]
 
     def link_draws(self, tick: int, receivers: np.ndarray, senders: np.ndarray,
                    robot_ids: np.ndarray | None = None
@@ -269,7 +271,7 @@ class WorldStreams:
             block[3] = 0
             block = philox4x32_block(block.reshape(4, -1), self.proximity_key)
             a, b = _block_units(block)
-            normal = np.sqrt(-2.0 * np.log1p(-a)) * np.cos(b * (2.0 * math.pi))
+            normal = np.sqrt(-2.0 * libm.log1p(-a)) * libm.cos(b * (2.0 * math.pi))
             cached = self._rays = (first, ids, rays, normal.reshape(t, ids.size, rays))
         return cached[3][tick - cached[0]]
 

@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from swarm_nav.core import libm
+
 # Above this many bodies the sparse form is used (measured: the cell list costs about 0.1 ms
 # of numpy calls, the dense form's (N, N) arrays grow past that around 60-100 bodies).
 DENSE_MAX_BODIES = 64
@@ -75,7 +77,7 @@ class Geometry:
         """
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
         positions = poses[:, 0] + 1j * poses[:, 1]
-        headings = np.exp(1j * poses[:, 2])
+        headings = libm.cis(poses[:, 2])
         if dense is None:
             dense = cutoff_m is None or positions.size <= DENSE_MAX_BODIES
         if dense:

@@ -30,6 +30,7 @@ import dataclasses
 
 import numpy as np
 
+from swarm_nav.core import libm
 from swarm_nav.core.params import MediumParams
 
 PRESETS = ("none", "epuck_irrb")
@@ -60,8 +61,8 @@ def epuck_irrb_range(true_range_m: np.ndarray, normal: np.ndarray) -> np.ndarray
     """The board's measured centre distances (m) for true centre distances, given one standard
     normal per delivery."""
     d_cm = 100.0 * np.asarray(true_range_m, dtype=np.float64) - 2.0 * BODY_RADIUS_CM
-    intensity = np.exp(np.interp(d_cm, _D, _MU) + np.interp(d_cm, _D, _SIGMA) * normal)
-    return (np.exp(A + B * intensity) + 2.0 * BODY_RADIUS_CM) / 100.0
+    intensity = libm.exp(np.interp(d_cm, _D, _MU) + np.interp(d_cm, _D, _SIGMA) * normal)
+    return (libm.exp(A + B * intensity) + 2.0 * BODY_RADIUS_CM) / 100.0
 
 
 def resolve(params: MediumParams) -> MediumParams:

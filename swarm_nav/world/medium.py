@@ -21,6 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from swarm_nav.core import libm
 from swarm_nav.core.params import MediumParams
 from swarm_nav.core.streams import WorldStreams
 from swarm_nav.core.types import Link, NavPayload, Reception
@@ -169,9 +170,10 @@ class IrMedium:
                 return EMPTY_DELIVERY
         true_range = np.sqrt(seg2)
         # The sender's direction in the receiver's frame: rotate by the receiver's -heading.
-        # (np.arctan2 of the parts is what np.angle computes, without its Python wrapper.)
+        # (The arctangent of the parts is what np.angle computes; libm's has the C library's
+        # bits on every CPU.)
         rotated = seg * np.conj(geometry.headings[recv])
-        bearing = np.arctan2(rotated.imag, rotated.real)
+        bearing = libm.arctan2(rotated.imag, rotated.real)
         measured_range = true_range
         if self._noisy:
             if streams is None:

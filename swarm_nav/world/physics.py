@@ -36,6 +36,7 @@ try:  # pymunk >= 7.4: read all bodies in one C call instead of four Python acce
 except ImportError:  # pragma: no cover - older pymunk
     _HAVE_BATCH = False
 
+from swarm_nav.core import libm
 from swarm_nav.core.params import ArenaParams, RobotPhysicsParams, TimingParams
 
 # Below this rate (rad/s) the ICR is effectively at infinity; drive straight instead so the
@@ -296,9 +297,9 @@ class ArenaPhysics:
         # numpy, the rest per robot in plain floats (the same IEEE operations, in the same
         # order, as whole-array numpy would do them, without a dozen numpy calls per tick).
         heading = self._pose[:, 2] + self._velocity[:, 2] * dt
-        cos_heading = np.cos(heading).tolist()
-        sin_heading = np.sin(heading).tolist()
-        sin_half_turn = np.sin(half_dt * angular).tolist()
+        cos_heading = libm.cos(heading).tolist()
+        sin_heading = libm.sin(heading).tolist()
+        sin_half_turn = libm.sin(half_dt * angular).tolist()
         linear_list = np.asarray(linear_mps, dtype=np.float64).tolist()
         angular_list = angular.tolist()
         set_angle, set_rate, set_velocity, set_anchor = self._setters
@@ -329,10 +330,10 @@ class ArenaPhysics:
         v = np.asarray(linear_mps, dtype=np.float64)[moving]
         w = np.asarray(angular_radps, dtype=np.float64)[moving]
         heading = self._pose[moving, 2] + self._velocity[moving, 2] * dt
-        cos_h = np.cos(heading)
-        sin_h = np.sin(heading)
+        cos_h = libm.cos(heading)
+        sin_h = libm.sin(heading)
         turning = np.abs(w) > _STRAIGHT_BELOW_RADPS
-        radius = (2.0 * v * np.sin(half_dt * w)) / (np.where(turning, w * w, math.inf) * dt)
+        radius = (2.0 * v * libm.sin(half_dt * w)) / (np.where(turning, w * w, math.inf) * dt)
         straight = np.where(turning, 0.0, v)
         values = self._set_values
         np.take(self._read_flat, self._set_sources, out=values)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from swarm_nav.core import libm
 from swarm_nav.core.params import ProximityParams
 from swarm_nav.world.geometry import Geometry
 from swarm_nav.world.obstacles import Obstacles
@@ -27,7 +28,7 @@ class ProximitySensors:
         self._half = 0.5 * float(arena_side_m)
         self._radius = float(radius_m)
         angles = np.radians(np.asarray(params.angles_deg, dtype=np.float64))
-        self._sensor_dirs = np.exp(1j * angles)[None, :]
+        self._sensor_dirs = libm.cis(angles)[None, :]
         # Beyond this centre distance a disc is out of reach of every ray of the other robot.
         self._reach = self._range + 2.0 * self._radius
 

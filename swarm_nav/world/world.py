@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from swarm_nav.core import libm
 from swarm_nav.core.params import ControllerParams, WorldParams
 from swarm_nav.core.streams import world_streams
 from swarm_nav.core.types import (
@@ -385,7 +386,7 @@ class World:
         poses = self._physics.poses
         vel = self._physics.velocities
         heading = poses[:, 2]
-        forward = vel[:, 0] * np.cos(heading) + vel[:, 1] * np.sin(heading)
+        forward = vel[:, 0] * libm.cos(heading) + vel[:, 1] * libm.sin(heading)
         robots = tuple(
             RobotState(rid, role, Pose2D(x, y, theta), v, w, ok)
             for rid, role, x, y, theta, v, w, ok in zip(

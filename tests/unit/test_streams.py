@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from swarm_nav.core import libm
 from swarm_nav.core.streams import (
     RobotStreams,
     philox4x32,
@@ -114,5 +115,5 @@ def test_draws_made_ahead_for_a_block_of_ticks_are_the_ones_of_each_tick() -> No
         assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True)), tick
         a, b = uniform_pairs(tick, ids[:, None], np.arange(8)[None, :], 0,
                              blocked.proximity_key)
-        expected = np.sqrt(-2.0 * np.log1p(-a)) * np.cos(b * (2.0 * math.pi))
+        expected = np.sqrt(-2.0 * libm.log1p(-a)) * libm.cos(b * (2.0 * math.pi))
         assert np.array_equal(blocked.ray_normals(tick, ids, 8), expected), tick

@@ -1,0 +1,128 @@
+"""Elementwise exp, log1p, arctan2, cos and sin on float64 arrays with the C library's bits, on
+any machine numpy runs on.
+
+numpy picks the SIMD code of some float64 ufuncs at import, for the CPU it finds: numpy 2.4 on
+an x86-64 CPU with AVX-512 computes np.exp, np.log1p and np.arctan2 with vectorised
+approximations whose last bit differs from the C library's in 5 to 8 % of values (measured on
+200,000 random arguments), and on a CPU with only AVX2 it calls the C library. The world
+computed with them gave another trajectory for the same config and seed on each kind of machine
+(bench/inprocess_identity.py's digest followed the CPU). These functions give what the C
+library gives (math.exp, math.log1p, math.atan2, math.cos, math.sin, which call it) on every
+machine: numpy's ufunc where, at import, it agrees with the math module on every one of a few
+thousand test arguments (as on AVX2 CPUs: the fast path), else element by element through the
+math module (a hundred nanoseconds or so an element).
+
+`FAST` says which functions take numpy's path in this process. Only the functions the world
+computes trajectories with are here; basic arithmetic and sqrt are correctly rounded in every
+SIMD path and need nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+_F64 = np.float64
+
+
+def _overflow_safe_exp(x: float) -> float:
+    try:
+        return math.exp(x)
+    except OverflowError:
+        return math.inf
+
+
+def _domain_safe_log1p(x: float) -> float:
+    if x > -1.0:
+        return math.log1p(x)
+    return -math.inf if x == -1.0 else math.nan  # what the C function returns
+
+
+def _finite_only(fn: Callable[[float], float]) -> Callable[[float], float]:
+    def safe(x: float) -> float:
+        return fn(x) if math.isfinite(x) else math.nan  # C's cos and sin of +-inf, nan
+
+    return safe
+
+
+def _unary(fast: bool, ufunc: np.ufunc, fn: Callable[[float], float],
+           safe: Callable[[float], float]) -> Callable[[np.ndarray], np.ndarray]:
+    if fast:
+        return ufunc
+
+    def apply(x) -> np.ndarray:
+        a = np.asarray(x, dtype=_F64)
+        values = a.ravel().tolist()
+        try:
+            out = list(map(fn, values))
+        except (OverflowError, ValueError):  # the math module raises where C returns inf, nan
+            out = list(map(safe, values))
+        return np.array(out, dtype=_F64).reshape(a.shape)
+
+    return apply
+
+
+def _binary(fast: bool) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    if fast:
+        return np.arctan2
+
+    def apply(y, x) -> np.ndarray:
+        y, x = np.broadcast_arrays(np.asarray(y, dtype=_F64), np.asarray(x, dtype=_F64))
+        out = list(map(math.atan2, y.ravel().tolist(), x.ravel().tolist()))
+        return np.array(out, dtype=_F64).reshape(y.shape)
+
+    return apply
+
+
+def _agrees(ufunc: np.ufunc, fn: Callable[..., float], *args: np.ndarray) -> bool:
+    """Whether numpy's ufunc gives the math module's bits on every test argument."""
+    ours = ufunc(*args)
+    theirs = np.array(list(map(fn, *(a.tolist() for a in args))), dtype=_F64)
+    return ours.tobytes() == theirs.tobytes()
+
+
+def _check() -> dict[str, bool]:
+    # Arguments of the kinds the world passes (headings, a few ranges of exponents, uniforms
+    # in [0, 1) negated, the parts of short offsets) and wider ones; SIMD approximations that
+    # differ from the C library do so on a few per cent of arguments, so thousands find it.
+    rng = np.random.default_rng(20261225)
+    wide = rng.uniform(-30.0, 30.0, 4096)
+    unit = rng.uniform(-1.0, 1.0, 4096)
+    angles = rng.uniform(-4.0 * math.pi, 4.0 * math.pi, 4096)
+    small = rng.uniform(-1e-3, 1e-3, 1024)
+    exp_args = np.concatenate([wide, unit, small])
+    log1p_args = np.concatenate([-rng.uniform(0.0, 1.0, 4096), rng.uniform(0.0, 30.0, 2048),
+                                 small])
+    trig_args = np.concatenate([angles, unit, small])
+    y = np.concatenate([unit, rng.uniform(-10.0, 10.0, 2048), small])
+    x = np.concatenate([rng.uniform(-1.0, 1.0, 4096), rng.uniform(-10.0, 10.0, 2048),
+                        small[::-1]])
+    with np.errstate(all="ignore"):
+        return {
+            "exp": _agrees(np.exp, math.exp, exp_args),
+            "log1p": _agrees(np.log1p, math.log1p, log1p_args),
+            "arctan2": _agrees(np.arctan2, math.atan2, y, x),
+            "cos": _agrees(np.cos, math.cos, trig_args),
+            "sin": _agrees(np.sin, math.sin, trig_args),
+        }
+
+
+FAST: dict[str, bool] = _check()
+
+exp = _unary(FAST["exp"], np.exp, math.exp, _overflow_safe_exp)
+log1p = _unary(FAST["log1p"], np.log1p, math.log1p, _domain_safe_log1p)
+cos = _unary(FAST["cos"], np.cos, math.cos, _finite_only(math.cos))
+sin = _unary(FAST["sin"], np.sin, math.sin, _finite_only(math.sin))
+arctan2 = _binary(FAST["arctan2"])
+
+
+def cis(angle) -> np.ndarray:
+    """cos(angle) + i sin(angle) (complex128): what np.exp(1j * angle) gives where numpy's
+    complex exp calls the C library's cos and sin."""
+    a = np.asarray(angle, dtype=_F64)
+    out = np.empty(a.shape, dtype=np.complex128)
+    out.real = cos(a)
+    out.imag = sin(a)
+    return out
