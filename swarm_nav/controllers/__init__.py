@@ -104,6 +104,11 @@ def validate_params(params: ControllerParams) -> None:
             f"than controller.adaptive_sparse_below ({params.adaptive_sparse_below!r})")
 
 
+# The ControllerParams object make_controller validated last: a trial builds every robot's
+# controller from one (frozen) object, and 1,000 robots validated it 1,000 times.
+_validated: list[ControllerParams | None] = [None]
+
+
 def make_controller(
     robot_id: int,
     role: Role,
@@ -115,7 +120,9 @@ def make_controller(
     """The controller of one robot. `streams` must be that robot's own
     (swarm_nav.core.streams.robot_streams(trial_seed, robot_id)); proximity_angles_deg the sensor
     layout the world (or driver) reports proximity_m in."""
-    validate_params(params)
+    if params is not _validated[0]:
+        validate_params(params)
+        _validated[0] = params
     role = Role.parse(role)
     algorithm = registry.get(params.algorithm)
     try:

@@ -343,3 +343,18 @@ def test_wrong_frame_or_dt_is_a_wiring_error() -> None:
         f.step(frame(0, robot_id=6), DT)
     with pytest.raises(ValueError):
         f.step(frame(0), 0.0)
+
+
+def test_make_controller_validates_every_params_object_it_is_given() -> None:
+    """A trial's robots share one params object, validated once; another object is validated
+    again, so a bad one built after a good one is refused, and the good one still builds."""
+    good = ControllerParams()
+    bad = dataclasses.replace(good, cruise_speed_mps=-0.1)
+    for robot_id in (1, 2):
+        make_controller(robot_id, Role.F, good, robot_streams(1, robot_id), RobotPhysicsParams())
+    with pytest.raises(ValueError, match=r"controller\.cruise_speed_mps"):
+        make_controller(3, Role.F, bad, robot_streams(1, 3), RobotPhysicsParams())
+    with pytest.raises(ValueError, match=r"controller\.cruise_speed_mps"):
+        make_controller(4, Role.F, bad, robot_streams(1, 4), RobotPhysicsParams())
+    seeker = make_controller(5, Role.D, good, robot_streams(1, 5), RobotPhysicsParams())
+    assert seeker.role == Role.D
