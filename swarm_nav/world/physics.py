@@ -177,6 +177,9 @@ class ArenaPhysics:
         self._velocity = np.zeros((self._count, 3))
         self._batch_columns: np.ndarray | None = None
         self._batch_drive: bool | None = None  # None: by swarm size
+        # The pivots' anchors as the batch drive last set them ((2, moving) float64; None:
+        # not known, so the next batch drive sets every one).
+        self._anchors: np.ndarray | None = None
         self.use_batch_reads(_HAVE_BATCH)
         self.use_direct_calls(_HAVE_DIRECT)
         self._read_state()
@@ -288,6 +291,7 @@ class ArenaPhysics:
         if batch and self._batch_columns is not None:
             self._drive_batch(linear_mps, angular_radps)
             return
+        self._anchors = None  # set below, one by one
         dt = self._dt
         half_dt = 0.5 * dt
         angular = np.asarray(angular_radps, dtype=np.float64)
@@ -344,10 +348,26 @@ class ArenaPhysics:
         values[records, vx] = straight * cos_h
         values[records, vy] = straight * sin_h
         _batch.set_space_bodies(self._space, self._SET_FIELDS, self._set_buffer)
+        # The pivots' anchors, set one by one: only those whose value changed, to the bit (a
+        # robot driving straight keeps (+-0, -+0) for its whole run). Setting an anchor to the
+        # value it holds changes nothing: the setter also wakes the bodies, which never sleep
+        # here (the space's sleep threshold is left at infinity).
+        anchors = np.empty((2, moving.size))
+        np.multiply(radius, sin_h, out=anchors[0])
+        np.multiply(-radius, cos_h, out=anchors[1])
+        last = self._anchors
+        if last is None:
+            changed = range(moving.size)
+        else:
+            bits, last_bits = anchors.view(np.int64), last.view(np.int64)
+            changed = np.flatnonzero((bits[0] != last_bits[0]) | (bits[1] != last_bits[1]))
+            changed = changed.tolist()
+        self._anchors = anchors
         set_anchor = self._setters[3]
-        for (_, pivot), x, y in zip(self._drive_handles, (radius * sin_h).tolist(),
-                                    (-radius * cos_h).tolist(), strict=True):
-            set_anchor(pivot, (x, y))
+        handles = self._drive_handles
+        x, y = anchors.tolist()
+        for k in changed:
+            set_anchor(handles[k][1], (x[k], y[k]))
 
     def advance(self) -> None:
         """One control period in fixed substeps."""
