@@ -163,6 +163,24 @@ def sequential_design(args: argparse.Namespace, experiment: Experiment, out_dir:
     return asked
 
 
+def platform_note(out_dir: Path) -> str:
+    """For a resume whose recheck failed: the machines the run's sessions ran on, when one
+    differs from this one (run.json records each session's; older runs do not)."""
+    from swarm_nav.core import libm
+
+    try:
+        sessions = json.loads((out_dir / "run.json").read_text()).get("sessions", [])
+    except (OSError, ValueError):
+        return ""
+    here = libm.platform()
+    seen = [s["platform"] for s in sessions if isinstance(s, dict) and s.get("platform")]
+    other = next((p for p in seen if p != here), None)
+    if other is None:
+        return ""
+    return (f"; the run's sessions ran on {other}, this one runs on {here}: numpy's float64 "
+            f"code depends on the CPU (docs/architecture.md, Determinism)")
+
+
 def design_json(design) -> dict:
     return {"rules": "v2", "max_pairs": design.max_pairs, "looks": design.looks,
             "step": design.step, "look_pairs": list(design.sizes)}
@@ -385,6 +403,7 @@ def main(argv: list[str] | None = None) -> int:
                      f"{live_port} is in use on 127.0.0.1")
 
     # Imported late: a bad config is reported without loading the heavier modules.
+    from swarm_nav.core import libm
     from swarm_nav.experiment import supervisor
     from swarm_nav.experiment.sweep import (
         recheck_resumed,
@@ -433,12 +452,15 @@ def main(argv: list[str] | None = None) -> int:
         if interrupted or differs is not None:
             if cluster is not None:
                 cluster.close()
+            if differs is not None:
+                differs += platform_note(out_dir)
             return 130 if interrupted else error(f"error: --resume {out_dir}: {differs}")
     else:
         (out_dir / "config.yaml").write_text(
             yaml.safe_dump(experiment.resolved, sort_keys=False))
     session = {"started": datetime.datetime.now().isoformat(timespec="seconds"),
-               "pid": os.getpid(), "jobs": args.jobs, "cluster": args.cluster}
+               "pid": os.getpid(), "jobs": args.jobs, "cluster": args.cluster,
+               "platform": libm.platform()}
     extra = {} if design is None or resumed else {"sequential": design_json(design)}
     run = write_run_json(out_dir, experiment, args, len(specs), resumed, **extra)
     verb = "resuming" if resumed else "running"

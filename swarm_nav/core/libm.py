@@ -126,3 +126,22 @@ def cis(angle) -> np.ndarray:
     out.real = cos(a)
     out.imag = sin(a)
     return out
+
+
+def platform() -> dict[str, object]:
+    """What decides the bits of the world's arithmetic on this machine, for a run's record: the
+    architecture, numpy's version, the CPU features its SIMD code dispatches on, and which of
+    the functions here take numpy's path (FAST)."""
+    import platform as _platform
+
+    try:  # numpy's CPU feature table (not public API; left out where it is missing)
+        from numpy._core._multiarray_umath import __cpu_features__ as features
+    except ImportError:  # pragma: no cover - another numpy layout
+        features = {}
+    return {
+        "machine": _platform.machine(),
+        "numpy": np.__version__,
+        "cpu": sorted(name for name in ("AVX2", "FMA3", "AVX512F", "ASIMD", "SVE")
+                      if features.get(name)),
+        "numpy_agrees": sorted(name for name, fast in FAST.items() if fast),
+    }

@@ -13,6 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from swarm_nav.experiment.sweep import WALL_TIME_FIELDS
@@ -156,6 +157,12 @@ def test_a_resume_by_code_with_other_trajectories_exits_2_and_changes_nothing(
     for trial in (copy / "trials").iterdir():
         if int(trial.name.split("-r")[1]) >= 3:
             shutil.rmtree(trial)
+    # The run's sessions were on another machine (run.json records each session's platform):
+    # the refusal says so.
+    run_json = json.loads((copy / "run.json").read_text())
+    assert run_json["sessions"][0]["platform"]["numpy"] == np.__version__
+    run_json["sessions"][0]["platform"] = {"machine": "elsewhere", "numpy": "0.0"}
+    (copy / "run.json").write_text(json.dumps(run_json))
     before = tree(copy)
     finished = [json.loads((t / "trial.json").read_text()) for t in (copy / "trials").iterdir()]
     shortest = min(finished, key=lambda r: (r["ticks"], r["trial_id"]))
@@ -169,4 +176,6 @@ def test_a_resume_by_code_with_other_trajectories_exits_2_and_changes_nothing(
     assert bad.returncode == 2, bad.stderr
     assert f"does not reproduce {copy}'s trial {shortest['trial_id']}" in bad.stderr
     assert f"ticks {shortest['ticks']} -> " in bad.stderr
+    assert "the run's sessions ran on {'machine': 'elsewhere'" in bad.stderr, bad.stderr
+    assert "this one runs on {'machine': " in bad.stderr
     assert tree(copy) == before
