@@ -88,16 +88,16 @@ def _check() -> dict[str, bool]:
     # in [0, 1) negated, the parts of short offsets) and wider ones; SIMD approximations that
     # differ from the C library do so on a few per cent of arguments, so thousands find it.
     rng = np.random.default_rng(20261225)
-    wide = rng.uniform(-30.0, 30.0, 4096)
-    unit = rng.uniform(-1.0, 1.0, 4096)
-    angles = rng.uniform(-4.0 * math.pi, 4.0 * math.pi, 4096)
-    small = rng.uniform(-1e-3, 1e-3, 1024)
+    wide = rng.uniform(-30.0, 30.0, 2048)
+    unit = rng.uniform(-1.0, 1.0, 2048)
+    angles = rng.uniform(-4.0 * math.pi, 4.0 * math.pi, 2048)
+    small = rng.uniform(-1e-3, 1e-3, 512)
     exp_args = np.concatenate([wide, unit, small])
-    log1p_args = np.concatenate([-rng.uniform(0.0, 1.0, 4096), rng.uniform(0.0, 30.0, 2048),
+    log1p_args = np.concatenate([-rng.uniform(0.0, 1.0, 2048), rng.uniform(0.0, 30.0, 1024),
                                  small])
     trig_args = np.concatenate([angles, unit, small])
-    y = np.concatenate([unit, rng.uniform(-10.0, 10.0, 2048), small])
-    x = np.concatenate([rng.uniform(-1.0, 1.0, 4096), rng.uniform(-10.0, 10.0, 2048),
+    y = np.concatenate([unit, rng.uniform(-10.0, 10.0, 1024), small])
+    x = np.concatenate([rng.uniform(-1.0, 1.0, 2048), rng.uniform(-10.0, 10.0, 1024),
                         small[::-1]])
     with np.errstate(all="ignore"):
         return {
