@@ -52,7 +52,7 @@ from swarm_nav.analysis.sections.v1 import (
     sensitivity_maps,
     verdict_summary,
 )
-from swarm_nav.analysis.sections.v2 import v2_section
+from swarm_nav.analysis.sections.v2 import v2_section, v2_sensitivity_section
 
 
 def choose_primary(runs: Sequence[Run]) -> Run | None:
@@ -139,6 +139,9 @@ def write_report(run_dirs: Sequence[str | os.PathLike[str]], out: str | os.PathL
     v2_md = v2_section(runs, primary)
     if v2_md:
         md += ["## Analysis v2: the claims by the pre-registered sequential rules\n", v2_md]
+    sensitivity_md = v2_sensitivity_section(runs)
+    if sensitivity_md:
+        md += ["## Analysis v2: sensitivity of the algorithms' own parameters\n", sensitivity_md]
     maps = sensitivity_maps(runs, fig_dir, link)
     verdict_rows = claims_by_run(runs) if any(r.claims for r in runs) else ""
     if maps or len([r for r in runs if r.claims]) > 1:

@@ -390,3 +390,48 @@ def test_the_secondary_is_on_the_verdicts_pairs(tmp_path) -> None:
 
 def times_of_4(times: dict) -> tuple[list, list]:
     return times[("can", 4)], times[("cardinality", 4)]
+
+
+def test_parameter_cells_are_shown_beside_the_base_runs_first_pairs(tmp_path) -> None:
+    """A one-look study whose config is a sequential run's with a controller parameter changed
+    is a sensitivity cell of that run: the report puts it beside the base run's first pairs
+    judged the same way (one look at the cell's pair count) and names the claims whose verdict
+    moved. A one-look run that also changes the arena is no cell of it."""
+    base = write_run(tmp_path / "base", OVERRIDES, sequential_times(), repeats=REPEATS,
+                     run_json={"sequential": design()})
+    write_sequential(base)
+    cell_design = {"rules": "v2", "max_pairs": 20, "looks": 1, "step": STEP, "look_pairs": [20]}
+
+    def no_effect(a: int, r: int) -> float:
+        return 0.3 * sign(a)
+
+    times = {}
+    for n, d in ((4, no_effect), (7, D7), (11, D11)):
+        times[("can", n)], times[("cardinality", n)] = pair_times(d, 5, n)
+    cells = []
+    for name, extra in (("cell", ["controller.freshness_window=5"]),
+                        ("other", ["controller.freshness_window=5", "arena.side_m=2.5"])):
+        run_dir = write_run(tmp_path / name, OVERRIDES + extra, times, repeats=5,
+                            run_json={"sequential": cell_design})
+        plan = sequential.plan(load_run(run_dir), LIMIT, sequential.Design(20, 1, STEP),
+                               [4, 7, 11])
+        (run_dir / "sequential.json").write_text(json.dumps(sequential.plan_json(plan)))
+        cells.append(run_dir)
+    text = report.write_report([base, *cells], tmp_path / "R.md")["report"].read_text()
+    part = text.split("## Analysis v2: sensitivity of the algorithms' own parameters", 1)[1]
+    part = part.split("\n## ", 1)[0]
+    assert f"### Parameters of the algorithms, against `{base}`" in part
+    assert f"`{cells[1]}`" not in part and "side_m" not in part
+    default = f"the default: `{base}`'s first 20 pairs"
+    b = part.split("(b) below 6 robots:", 1)[1].split("\n(c)", 1)[0]
+    b_rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]]
+              for line in b.splitlines() if line.startswith("| ") and "---" not in line}
+    # the base's first 20 pairs at 4 robots: a clear win at one look; the cell: no effect
+    d4 = d_values(D4, 20)
+    assert b_rows[default][0] == f"**{HOLDS}**"
+    assert b_rows[default][1].startswith(f"**{100 * (1 - math.exp(-d4.mean())):.1f} % [")
+    assert b_rows["freshness_window 10 -> 5"][0] == f"**{INCONCLUSIVE}**"
+    assert b_rows["freshness_window 10 -> 5"][1].startswith("0.0 % [")
+    assert ("A claim's verdict that differs from the default row's: (b) with "
+            f"freshness_window 10 -> 5: {INCONCLUSIVE}") in part
+    assert list(b_rows) == ["cell", default, "freshness_window 10 -> 5"]

@@ -225,3 +225,94 @@ def v2_section(runs: Sequence[Run], primary: Run | None) -> str:
         parts.append(body)
     return "\n".join(parts)
 
+
+
+# What a parameter-sensitivity cell may differ from its base run in besides the controller's
+# parameters: its name, its algorithms (v2 reads can and cardinality only) and how it ran.
+_CELL_FREE_KEYS = ("name", "algorithms", "repeats")
+_CELL_FREE_PREFIXES = ("runtime.",)
+
+
+def _config_difference(run: Run, base: Run) -> dict[str, tuple]:
+    mine, theirs = run.flat, base.flat
+    return {k: (theirs.get(k), mine.get(k)) for k in sorted(set(mine) | set(theirs))
+            if mine.get(k) != theirs.get(k) and k not in _CELL_FREE_KEYS
+            and not k.startswith(_CELL_FREE_PREFIXES)}
+
+
+def sensitivity_cells(runs: Sequence[Run]) -> list[tuple[Run, list[tuple[Run, dict]]]]:
+    """The parameter-sensitivity cells among `runs`: a sequential run of one look whose config
+    is a multi-look sequential run's (its base) with controller parameters changed and nothing
+    else of the setting (docs/DECISIVE_STUDY.md #4). Per base run, its cells with what they
+    change ({key: (base's value, the cell's)})."""
+    def sequential(run: Run, looks) -> bool:
+        v2 = run.v2
+        return v2 is not None and v2.design is not None and looks(len(v2.design.sizes))
+
+    bases = [r for r in runs if sequential(r, lambda k: k > 1)]
+    found: dict[int, list[tuple[Run, dict]]] = {}
+    for run in runs:
+        if not sequential(run, lambda k: k == 1):
+            continue
+        for base in bases:
+            diff = _config_difference(run, base)
+            if diff and all(k.startswith("controller.") for k in diff):
+                found.setdefault(id(base), []).append((run, diff))
+                break
+    return [(base, found[id(base)]) for base in bases if id(base) in found]
+
+
+def _cell_name(diff: dict) -> str:
+    return ", ".join(f"{k.removeprefix('controller.')} {theirs!r} -> {mine!r}"
+                     for k, (theirs, mine) in diff.items())
+
+
+def _cell_gain(u) -> str:
+    text = _gain(u.gain)
+    return f"**{text}** ({u.verdict})" if u.decided_at is not None else text
+
+
+def v2_sensitivity_section(runs: Sequence[Run]) -> str:
+    """Each parameter-sensitivity cell beside its base run's first pairs judged the same way
+    (one look at the cell's pair count): whether a verdict of the base hangs on a parameter.
+    "" when `runs` hold no such cell."""
+    parts = []
+    for base, cells in sensitivity_cells(runs):
+        n = cells[0][0].v2.design.sizes[0]
+        default = claims_v2.evaluate_v2(base.rows, base.limit_s, looks=[n])
+        rows_by_claim: dict[str, list] = {c.key: [] for c in claims_v2.CLAIMS_V2}
+        units_by_claim: dict[str, list] = {}
+        entries = [(f"the default: `{base.path}`'s first {n} pairs", default)]
+        entries += [(_cell_name(diff), cell.v2.claims) for cell, diff in cells]
+        for label, claims in entries:
+            for result in claims:
+                units = [u.unit for u in result.units]
+                units_by_claim.setdefault(result.claim.key, units)
+                by_unit = {u.unit: u for u in result.units}
+                rows_by_claim[result.claim.key].append(
+                    [label, f"**{result.verdict}**"]
+                    + [_cell_gain(by_unit[u]) if u in by_unit else "-"
+                       for u in units_by_claim[result.claim.key]])
+        default_verdicts = {r.claim.key: r.verdict for r in default}
+        moved = [f"({r.claim.key}) with {_cell_name(diff)}: {r.verdict}"
+                 for cell, diff in cells for r in cell.v2.claims
+                 if r.verdict != default_verdicts.get(r.claim.key)]
+        parts.append(
+            f"### Parameters of the algorithms, against `{base.path}`\n\n"
+            f"Each cell is `{base.path}`'s config with one of the algorithms' own parameters "
+            f"changed, on the same seed, so its (population, arrangement, repeat) trials have "
+            f"the base run's placements and robot seeds; it runs {n} pairs a population and is "
+            f"judged with one look there (a fixed-sample v2 evaluation, designed as such). The "
+            f"default row is the base run's first {n} pairs of each population judged the same "
+            f"way. Gains in % with the interval at that look; bold where a unit was decided. "
+            + ("A claim's verdict that differs from the default row's: "
+               + "; ".join(moved) + "." if moved
+               else "No claim's verdict differs from the default row's.") + "\n")
+        for claim in claims_v2.CLAIMS_V2:
+            units = units_by_claim.get(claim.key)
+            if not units:
+                continue
+            parts.append(f"({claim.key}) {claim.range_text}:\n\n" + md_table(
+                ["cell", "verdict", *[_unit_name(u) for u in units]],
+                rows_by_claim[claim.key]))
+    return "\n".join(parts)
