@@ -282,3 +282,31 @@
   original: "            repeats = math.ceil(p.target / per)\n"
   mutated: "            repeats = k + math.ceil(p.to_add / per)\n"
   tests: [tests/unit/test_sequential.py::test_a_batch_stopped_half_way_is_finished_as_planned_not_topped_up]
+
+- id: libm-trusts-numpy
+  why: the world takes numpy's exp, log1p and arctan2 whatever they give, so a trajectory follows the CPU numpy dispatches to (AVX-512 against AVX2); caught on a CPU with AVX-512, where numpy's code differs
+  file: swarm_nav/core/libm.py
+  original: "    return ours.tobytes() == theirs.tobytes()\n"
+  mutated: "    return True\n"
+  tests: [tests/unit/test_libm.py]
+
+- id: resume-of-a-finished-study-verifies-nothing-it-knows
+  why: a sequential study resumed after it finished looks its verify sample up among this session's trials only (none) and fails
+  file: run_experiment.py
+  original: "    return [by_id[trial_id] for trial_id in results], list(results.values())\n"
+  mutated: "    return [], list(results.values())\n"
+  tests: [tests/system/test_sweeps.py::test_a_finished_sequential_study_resumed_verifies_what_earlier_sessions_ran]
+
+- id: anchors-skipped-when-changed
+  why: the batch drive skips a pivot anchor whose value changed (it compares only x), so a turning robot keeps last tick's anchor
+  file: swarm_nav/world/physics.py
+  original: "            changed = np.flatnonzero((bits[0] != last_bits[0]) | (bits[1] != last_bits[1]))\n"
+  mutated: "            changed = np.flatnonzero(bits[0] != last_bits[0])\n"
+  tests: [tests/unit/test_world_drive.py]
+
+- id: make-controller-trusts-any-params
+  why: make_controller skips validation after the first params object it saw, so a bad one built later runs
+  file: swarm_nav/controllers/__init__.py
+  original: "    if params is not _validated[0]:\n"
+  mutated: "    if _validated[0] is None:\n"
+  tests: [tests/unit/test_controllers_roles.py::test_make_controller_validates_every_params_object_it_is_given]

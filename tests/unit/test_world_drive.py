@@ -249,21 +249,23 @@ def test_direct_chipmunk_calls_and_the_public_api_agree_bit_for_bit() -> None:
 def test_batch_and_per_robot_drive_agree_bit_for_bit() -> None:
     """The batch drive (numpy and one pymunk.batch call, used past BATCH_DRIVE_ABOVE robots)
     and the per-robot loop set the same Chipmunk state: robots pushing each other and a wall,
-    turning and driving straight, stopped and backing, with T fixed among them."""
+    turning and driving straight, stopped and backing, with T fixed among them; and a robot
+    that drives straight at heading 0 and then turns, whose pivot anchor changes in y alone
+    (the batch drive sets only the anchors that changed)."""
     from swarm_nav.world.physics import ArenaPhysics
 
     params = WorldParams()
     start = np.array([(0.0, 0.0, 0.0), (0.1, 0.0, math.pi), (0.9, 0.5, 0.3), (-0.5, -0.5, 2.0),
-                      (0.3, 0.3, -1.0), (-0.2, 0.6, 0.5)])
-    fixed = [False, False, True, False, False, False]
+                      (0.3, 0.3, -1.0), (-0.2, 0.6, 0.5), (-0.7, 0.2, 0.0)])
+    fixed = [False, False, True, False, False, False, False]
     runs = []
     for batch in (True, False):
         physics = ArenaPhysics(params.arena, params.robot, params.timing, start, fixed)
         physics.use_batch_drive(batch)
         for k in range(60):
             physics.drive(
-                [0.12, 0.1, 0.0, -0.05, 0.0, 0.08 * (k % 2)],
-                [0.0, 0.5 * (k % 3), 0.0, 3.0, -2.0, 1e-12 * k])
+                [0.12, 0.1, 0.0, -0.05, 0.0, 0.08 * (k % 2), 0.1],
+                [0.0, 0.5 * (k % 3), 0.0, 3.0, -2.0, 1e-12 * k, 0.0 if k < 5 else 1.0])
             physics.advance()
         runs.append((physics.poses.copy(), physics.velocities.copy()))
     assert runs[0][0].tobytes() == runs[1][0].tobytes()
