@@ -266,6 +266,8 @@ def test_a_study_still_running_says_what_it_needs(tmp_path) -> None:
     part = run_part(v2_part(out.read_text()), run_dir)
     assert "still running" in part
     assert "Still running: 7 (+20 pairs to its next look), 11 (+20 pairs to its next look)" in part
+    # 60 pairs spent of 120; nothing is saved while the study runs
+    assert "Pairs spent: 60 of 120 so far against" in part and "saved" not in part
 
 
 def scaled(factor_low: float, factor_high: float, seed: int) -> dict:

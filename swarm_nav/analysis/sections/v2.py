@@ -58,6 +58,8 @@ def _spent_text(v2: RunV2) -> str:
     spent = v2.pairs_spent()
     if fixed is None:
         return f"{spent} (every pair it has)"
+    if v2.plan is not None and not v2.plan.done:  # nothing is saved before the study ends
+        return f"{spent} of {fixed} so far"
     saved = f"; {100 * (fixed - spent) / fixed:.0f} % saved" if fixed else ""
     return f"{spent} of {fixed}{saved}"
 
