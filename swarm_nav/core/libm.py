@@ -92,13 +92,14 @@ def _check() -> dict[str, bool]:
     unit = rng.uniform(-1.0, 1.0, 2048)
     angles = rng.uniform(-4.0 * math.pi, 4.0 * math.pi, 2048)
     small = rng.uniform(-1e-3, 1e-3, 512)
-    exp_args = np.concatenate([wide, unit, small])
+    # and a few extremes (large arguments take other code paths in vectorised range reduction)
+    exp_args = np.concatenate([wide, unit, small, [0.0, -0.0, 700.0, 709.7, -700.0, -745.0]])
     log1p_args = np.concatenate([-rng.uniform(0.0, 1.0, 2048), rng.uniform(0.0, 30.0, 1024),
-                                 small])
-    trig_args = np.concatenate([angles, unit, small])
-    y = np.concatenate([unit, rng.uniform(-10.0, 10.0, 1024), small])
+                                 small, [0.0, -0.0, 1e300, -0.9999999999999999]])
+    trig_args = np.concatenate([angles, unit, small, [0.0, -0.0, 1e6, -1e6, 1e22, 1e300]])
+    y = np.concatenate([unit, rng.uniform(-10.0, 10.0, 1024), small, [0.0, -0.0, 0.0, -0.0]])
     x = np.concatenate([rng.uniform(-1.0, 1.0, 2048), rng.uniform(-10.0, 10.0, 1024),
-                        small[::-1]])
+                        small[::-1], [0.0, 0.0, -0.0, -0.0]])
     with np.errstate(all="ignore"):
         return {
             "exp": _agrees(np.exp, math.exp, exp_args),
