@@ -60,10 +60,16 @@ class PairedComparison:
     candidate_success: float | None
 
 
+# The outcomes a pair can use: reached (at its time) and timeout (at the limit). Any other
+# (an error, an interrupted trial) leaves its pair out.
+REACHED, TIMEOUT = "reached", "timeout"
+PAIRED_OUTCOMES = (REACHED, TIMEOUT)
+
+
 def _censored_time(row: dict, limit_s: float) -> float | None:
-    if row["outcome"] == "reached" and row.get("time_to_target_s") is not None:
+    if row["outcome"] == REACHED and row.get("time_to_target_s") is not None:
         return min(float(row["time_to_target_s"]), limit_s)
-    if row["outcome"] == "timeout":
+    if row["outcome"] == TIMEOUT:
         return limit_s
     return None
 

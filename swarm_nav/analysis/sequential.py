@@ -25,6 +25,7 @@ from pathlib import Path
 from swarm_nav.analysis import claims_v2
 from swarm_nav.analysis.claims import BASELINE, CANDIDATE, INCONCLUSIVE, NOT_FEASIBLE
 from swarm_nav.analysis.claims_v2 import POOL, POOL_C, ClaimV2Result, UnitResult
+from swarm_nav.analysis.paired import PAIRED_OUTCOMES
 
 
 @dataclass(frozen=True)
@@ -115,10 +116,8 @@ def plan(rows: Sequence[dict], limit_s: float, design: Design, populations: Sequ
     return StudyPlan(design, results, tuple(out))
 
 
-# The outcomes a pair can use (paired.make_pairs: a timeout counts at the limit). A trial that
-# ended otherwise ends the same way when run again (an error), except an interrupted one,
-# which a resume runs again to an outcome.
-PAIRED_OUTCOMES = ("reached", "timeout")
+# A trial that ended in none of paired.PAIRED_OUTCOMES ends the same way when run again (an
+# error), except an interrupted one, which a resume runs again to an outcome.
 PENDING_OUTCOMES = (None, "interrupted")
 
 
