@@ -357,17 +357,16 @@ class ArenaPhysics:
         np.multiply(-radius, cos_h, out=anchors[1])
         last = self._anchors
         if last is None:
-            changed = range(moving.size)
+            changed = np.arange(moving.size)
         else:
             bits, last_bits = anchors.view(np.int64), last.view(np.int64)
             changed = np.flatnonzero((bits[0] != last_bits[0]) | (bits[1] != last_bits[1]))
-            changed = changed.tolist()
         self._anchors = anchors
         set_anchor = self._setters[3]
         handles = self._drive_handles
-        x, y = anchors.tolist()
-        for k in changed:
-            set_anchor(handles[k][1], (x[k], y[k]))
+        x, y = anchors[:, changed].tolist()  # only the anchors to set become Python floats
+        for k, ax, ay in zip(changed.tolist(), x, y, strict=True):
+            set_anchor(handles[k][1], (ax, ay))
 
     def advance(self) -> None:
         """One control period in fixed substeps."""
