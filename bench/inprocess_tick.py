@@ -34,7 +34,11 @@ the speed-up.
 of the world, the medium, the sensors, the bus and the controllers, one more run with that
 method alone wrapped in a timer (its inclusive CPU time per tick, thread_time, less what the
 timer measures around a call that does nothing; the least of --parts-runs runs), and the
-garbage collector's share (wall time of its passes) in unwrapped runs.
+garbage collector's share (wall time of its passes) in unwrapped runs. With --parts it also
+prints the floor: what a tick would cost with a world that costs nothing but its physics
+(Chipmunk's substeps, setting the twists and reading the bodies back) and the controllers
+(T, D and every F, which the robot code keeps as readable Python), over the substeps: no
+change to the world's own code can bring the tick / physics ratio below it.
 """
 
 from __future__ import annotations
@@ -234,6 +238,22 @@ class Runner:
                    for s in specs)
 
 
+# The parts a tick cannot do without, whatever the world's own code costs (see --parts).
+FLOOR_PARTS = ("  physics.drive (set the twists)", "  physics substeps (Chipmunk)",
+               "  physics read-back", "  controllers F", "  controllers D", "  controllers T")
+
+
+def floor_line(population: int, per_tick: dict[str, float]) -> str:
+    """The floor of the tick / physics ratio: FLOOR_PARTS over the substeps."""
+    floor = sum(per_tick.get(label, 0.0) for label in FLOOR_PARTS)
+    physics = per_tick["  physics substeps (Chipmunk)"]
+    target = PHYSICS_RATIO_TARGETS.get(population)
+    against = "" if target is None else f" (the target: {target:g})"
+    return (f"{population:4d} robots: floor (physics, twists, read-back and controllers; a world "
+            f"costing nothing else) {floor:.1f} us, {floor / physics:.2f} x the substeps"
+            f"{against}")
+
+
 # Issue 26's targets: the tick at most this many times its physics, by population; at 1,000
 # robots at least 2x real time and 1.5 times the other checkout's speed (today's main).
 PHYSICS_RATIO_TARGETS = {12: 2.5, 48: 2.0}
@@ -330,6 +350,7 @@ def main() -> None:
                 calls = f"  x{counts[label]:.1f}" if label in counts else ""
                 print(f"      {label:44s} {us:8.1f}{calls}")
             print(f"      {'(the whole tick, unwrapped)':44s} {tick_us:8.1f}", flush=True)
+            print(floor_line(population, per_tick), flush=True)
 
 
 if __name__ == "__main__":
