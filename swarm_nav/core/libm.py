@@ -15,6 +15,14 @@ math module (a hundred nanoseconds or so an element).
 `FAST` says which functions take numpy's path in this process. Only the functions the world
 computes trajectories with are here; basic arithmetic and sqrt are correctly rounded in every
 SIMD path and need nothing.
+
+Complex products too: numpy's complex multiply on a CPU with FMA (its AVX2 and AVX-512 code)
+computes ar br - ai bi as one fused multiply-add, fma(ar, br, -(ai bi)), rounded once where a
+CPU without FMA rounds twice; a quarter of random products differ in the last bit. `mul`,
+`mul_conj` and `dot` compute a product from its four real products, each a correctly rounded
+numpy multiply, and their sums and differences: the same bits on every CPU. (A real times a
+complex needs nothing: its terms with the zero imaginary part are exact zeros, so fused or not
+each part is one rounded product.)
 """
 
 from __future__ import annotations
@@ -127,6 +135,39 @@ def cis(angle) -> np.ndarray:
     out.real = cos(a)
     out.imag = sin(a)
     return out
+
+
+def complex_of(real, imag) -> np.ndarray:
+    """real + i imag (complex128) without a complex product (numpy's `x + 1j * y` computes one)."""
+    re = np.asarray(real, dtype=_F64)
+    out = np.empty(np.broadcast_shapes(re.shape, np.shape(imag)), dtype=np.complex128)
+    out.real = re
+    out.imag = imag
+    return out
+
+
+def mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a * b (complex128, broadcast), from the four real products: the same bits on every CPU."""
+    ar, ai, br, bi = a.real, a.imag, b.real, b.imag
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.complex128)
+    re, im = out.real, out.imag
+    np.multiply(ar, br, out=re)
+    np.subtract(re, ai * bi, out=re)
+    np.multiply(ar, bi, out=im)
+    np.add(im, ai * br, out=im)
+    return out
+
+
+def mul_conj(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The real and imaginary parts of a * conj(b) (float64, broadcast), from the four real
+    products: a rotated by -arg(b) when b is a unit vector."""
+    ar, ai, br, bi = a.real, a.imag, b.real, b.imag
+    return ar * br + ai * bi, ai * br - ar * bi
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The real part of a * conj(b): the dot product of a and b as 2D vectors (float64)."""
+    return a.real * b.real + a.imag * b.imag
 
 
 def platform() -> dict[str, object]:

@@ -76,7 +76,7 @@ class Geometry:
         cutoff is given.
         """
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-        positions = poses[:, 0] + 1j * poses[:, 1]
+        positions = libm.complex_of(poses[:, 0], poses[:, 1])
         headings = libm.cis(poses[:, 2])
         if dense is None:
             dense = cutoff_m is None or positions.size <= DENSE_MAX_BODIES

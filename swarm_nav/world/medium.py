@@ -170,10 +170,10 @@ class IrMedium:
                 return EMPTY_DELIVERY
         true_range = np.sqrt(seg2)
         # The sender's direction in the receiver's frame: rotate by the receiver's -heading.
-        # (The arctangent of the parts is what np.angle computes; libm's has the C library's
-        # bits on every CPU.)
-        rotated = seg * np.conj(geometry.headings[recv])
-        bearing = libm.arctan2(rotated.imag, rotated.real)
+        # (The arctangent of the parts is what np.angle computes; libm's product and
+        # arctangent have the same bits on every CPU.)
+        ahead, left = libm.mul_conj(seg, geometry.headings[recv])
+        bearing = libm.arctan2(left, ahead)
         measured_range = true_range
         if self._noisy:
             if streams is None:
@@ -231,7 +231,7 @@ class IrMedium:
         if pair_idx.size == 0:
             return blocked
         line = seg[pair_idx]
-        u = (rel * np.conj(line)).real / seg2[pair_idx]
+        u = libm.dot(rel, line) / seg2[pair_idx]
         # Clamped to the segment (np.clip's Python wrapper costs more than these two calls).
         np.minimum(np.maximum(u, 0.0, out=u), 1.0, out=u)
         gap = rel - u * line

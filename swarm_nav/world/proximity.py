@@ -64,7 +64,7 @@ class ProximitySensors:
         no robot sees, for the crowding measures (world/crowding.py): the readings before noise
         and what each ray would read with the walls alone (a disc is what a ray sees where the
         first is below the second). All (N, K)."""
-        directions = geometry.headings[:, None] * self._sensor_dirs
+        directions = libm.mul(geometry.headings[:, None], self._sensor_dirs)
         wall = self._walls(geometry.positions, directions)
         if self._obstacles is not None:  # a map's obstacles count as walls
             origins = geometry.positions[:, None] + self._radius * directions
@@ -79,9 +79,9 @@ class ProximitySensors:
     def disc_distances(self, geometry: Geometry, i: int, j: int) -> np.ndarray:
         """(K,) distances along robot i's rays to robot j's disc (inf where a ray misses it),
         by the same arithmetic as the readings."""
-        directions = geometry.headings[i] * self._sensor_dirs[0]
-        local = (geometry.positions[j] - geometry.positions[i]) * np.conj(directions)
-        return _hit_distances(local, self._radius)
+        directions = libm.mul(geometry.headings[i:i + 1], self._sensor_dirs[0])
+        offset = geometry.positions[j:j + 1] - geometry.positions[i:i + 1]
+        return _hit_distances(*libm.mul_conj(offset, directions), self._radius)
 
     def _noisy(self, reading: np.ndarray, normals: np.ndarray | None) -> np.ndarray:
         if self._noise_std > 0.0 and normals is not None:
@@ -118,19 +118,16 @@ class ProximitySensors:
         # frame (multiply by conj(d)) gives its distance along the ray (real part) and its
         # distance from the ray's line (imaginary part). The ray starts on robot i's surface,
         # so the near intersection is at  along - r - sqrt(r^2 - across^2).
-        local = offsets[:, None] * np.conj(directions[i_idx])
-        t = _hit_distances(local, self._radius)
+        t = _hit_distances(*libm.mul_conj(offsets[:, None], directions[i_idx]), self._radius)
         # Each ray keeps the nearest of its wall and every disc it meets. (The minimum of a set
         # of numbers does not depend on the order they are taken in: none is NaN or -0.0.)
         np.minimum.at(reading, i_idx, t)
 
 
-def _hit_distances(local: np.ndarray, r: float) -> np.ndarray:
-    """Distance along each ray to a disc of radius r whose centre is at `local` in the ray's
-    frame (real part: along the ray from its start on the robot's surface, imaginary: across),
-    inf where the ray misses it: the near intersection at  along - r - sqrt(r^2 - across^2)."""
-    along = local.real
-    across = local.imag
+def _hit_distances(along: np.ndarray, across: np.ndarray, r: float) -> np.ndarray:
+    """Distance along each ray to a disc of radius r whose centre is at (along, across) in the
+    ray's frame (along the ray from the robot's centre, and across it), inf where the ray
+    misses it: the near intersection at  along - r - sqrt(r^2 - across^2)."""
     half_chord2 = (r * r) - across * across
     hit = half_chord2 >= 0.0
     # (Negative where the ray's line misses the disc; r^2 - x can never be -0.0 or NaN.)

@@ -1,5 +1,6 @@
 """core/libm.py: the world's transcendental functions have the C library's bits on every CPU
-numpy dispatches to, and so does the trajectory computed with them."""
+numpy dispatches to, its complex products are the same rounded real arithmetic on every CPU,
+and so the trajectory computed with them is the same bits on each."""
 
 from __future__ import annotations
 
@@ -85,6 +86,44 @@ def test_cis_is_cos_plus_i_sin() -> None:
     assert _bits(z.imag) == _bits([math.sin(a) for a in angles.tolist()])
 
 
+def _complex_arguments(count: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    z = rng.standard_normal(count) + 1j * rng.standard_normal(count)
+    # Unit vectors (headings), exact zeros of either sign and huge and tiny parts.
+    z[:8] = [1.0, -1.0, 1j, -1j, complex(0.0, -0.0), complex(-0.0, 0.0), 1e300 + 1e-300j,
+             1e-300 - 1e300j]
+    return z
+
+
+def test_complex_products_are_their_real_arithmetic_rounded_step_by_step() -> None:
+    """mul, mul_conj and dot give what Python's float arithmetic gives for the textbook
+    formulas (each product and sum rounded on its own, never fused), element for element."""
+    a, b = _complex_arguments(5000, 9), _complex_arguments(5000, 10)[::-1].copy()
+    pairs = list(zip(a.tolist(), b.tolist(), strict=True))
+    with np.errstate(all="ignore"):
+        product = libm.mul(a, b)
+        ahead, left = libm.mul_conj(a, b)
+        dot = libm.dot(a, b)
+    assert product.dtype == np.complex128
+    assert _bits(product.real) == _bits([p.real * q.real - p.imag * q.imag for p, q in pairs])
+    assert _bits(product.imag) == _bits([p.real * q.imag + p.imag * q.real for p, q in pairs])
+    assert _bits(ahead) == _bits([p.real * q.real + p.imag * q.imag for p, q in pairs])
+    assert _bits(left) == _bits([p.imag * q.real - p.real * q.imag for p, q in pairs])
+    assert _bits(dot) == _bits(ahead)
+    # They broadcast as numpy's operators do: (N, 1) against (1, K).
+    grid = libm.mul(a[:6, None], b[None, :4])
+    assert grid.shape == (6, 4) and _bits(grid.real[2]) == _bits(libm.mul(a[2:3], b[:4]).real)
+    parts = libm.mul_conj(a[:6, None], b[None, :4])
+    assert parts[0].shape == parts[1].shape == (6, 4)
+
+
+def test_complex_of_is_exact() -> None:
+    x, y = np.array([1.5, -0.0, 0.0, 3.0]), np.array([-0.0, 2.0, -0.0, 1e-320])
+    z = libm.complex_of(x, y)
+    assert z.dtype == np.complex128
+    assert _bits(z.real) == _bits(x) and _bits(z.imag) == _bits(y)
+
+
 # A short trial of the e-puck noisy medium with noisy proximity sensors: bearings (arctan2),
 # the board's range model (exp) and the noise's normals (log1p, cos, sin) are all computed.
 TRIAL = """
@@ -117,12 +156,20 @@ def _trial_digest(extra_env: dict[str, str]) -> tuple[str, str]:
     return digest, fast
 
 
-def test_a_trajectory_is_the_same_whether_numpy_uses_avx512_or_not() -> None:
-    """The same config and seed in two interpreters, one with numpy's AVX-512 code disabled
-    (NPY_DISABLE_CPU_FEATURES): the same poses, bit for bit. On a CPU with AVX-512 the two take
-    different numpy code (the first run's libm falls back to the math module where numpy's
-    SIMD differs); on one without, both take the same code and the test only shows that the
-    variable changes nothing."""
+# And its AVX2 ones (x86-64-v3, with FMA): what is left is numpy's baseline, the SIMD of every
+# x86-64 CPU numpy 2 runs on (SSE up to 4.2), whose complex products are not fused.
+AVX2 = f"{AVX512} AVX2 FMA3 X86_V3"
+
+
+@pytest.mark.parametrize("disabled", [AVX512, AVX2], ids=["avx512-off", "avx2-fma-off"])
+def test_a_trajectory_is_the_same_whatever_simd_numpy_uses(disabled: str) -> None:
+    """The same config and seed in two interpreters, one with some of numpy's SIMD code
+    disabled (NPY_DISABLE_CPU_FEATURES): the same poses, bit for bit. On a CPU with AVX-512
+    the AVX-512 case takes other numpy code for exp, log1p and arctan2 (libm falls back to the
+    math module where numpy's differs); on one with AVX2 and FMA the second case takes complex
+    products without fused multiply-adds (libm's products are unfused everywhere). On a CPU
+    without those features both interpreters take the same code and the test only shows that
+    the variable changes nothing."""
     default, _ = _trial_digest({})
-    without_avx512, _ = _trial_digest({"NPY_DISABLE_CPU_FEATURES": AVX512})
-    assert default == without_avx512
+    other, _ = _trial_digest({"NPY_DISABLE_CPU_FEATURES": disabled})
+    assert default == other
