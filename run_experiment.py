@@ -164,21 +164,30 @@ def sequential_design(args: argparse.Namespace, experiment: Experiment, out_dir:
 
 
 def platform_note(out_dir: Path) -> str:
-    """For a resume whose recheck failed: the machines the run's sessions ran on, when one
-    differs from this one (run.json records each session's; older runs do not)."""
+    """For a resume whose recheck failed: the code and the machines the run's sessions ran,
+    where they differ from this one's (run.json records each session's; older runs do not)."""
     from swarm_nav.core import libm
+    from swarm_nav.core.provenance import code_identity, describe
 
     try:
         sessions = json.loads((out_dir / "run.json").read_text()).get("sessions", [])
     except (OSError, ValueError):
         return ""
+    sessions = [s for s in sessions if isinstance(s, dict)]
+    note = ""
+    here_code = code_identity()
+    codes = [s["code"] for s in sessions if isinstance(s.get("code"), dict)]
+    other_code = next((c for c in codes if c.get("sources") != here_code["sources"]), None)
+    if other_code is not None:
+        note += (f"; the run's sessions ran code {describe(other_code)}, this one runs "
+                 f"{describe(here_code)}")
     here = libm.platform()
-    seen = [s["platform"] for s in sessions if isinstance(s, dict) and s.get("platform")]
+    seen = [s["platform"] for s in sessions if s.get("platform")]
     other = next((p for p in seen if p != here), None)
-    if other is None:
-        return ""
-    return (f"; the run's sessions ran on {other}, this one runs on {here}: numpy's float64 "
-            f"code depends on the CPU (docs/architecture.md, Determinism)")
+    if other is not None:
+        note += (f"; the run's sessions ran on {other}, this one runs on {here}: numpy's float64 "
+                 f"code depends on the CPU (docs/architecture.md, Determinism)")
+    return note
 
 
 def design_json(design) -> dict:
@@ -404,6 +413,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # Imported late: a bad config is reported without loading the heavier modules.
     from swarm_nav.core import libm
+    from swarm_nav.core.provenance import code_identity
     from swarm_nav.experiment import supervisor
     from swarm_nav.experiment.sweep import (
         recheck_resumed,
@@ -460,7 +470,7 @@ def main(argv: list[str] | None = None) -> int:
             yaml.safe_dump(experiment.resolved, sort_keys=False))
     session = {"started": datetime.datetime.now().isoformat(timespec="seconds"),
                "pid": os.getpid(), "jobs": args.jobs, "cluster": args.cluster,
-               "platform": libm.platform()}
+               "platform": libm.platform(), "code": code_identity()}
     extra = {} if design is None or resumed else {"sequential": design_json(design)}
     run = write_run_json(out_dir, experiment, args, len(specs), resumed, **extra)
     verb = "resuming" if resumed else "running"

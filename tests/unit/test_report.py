@@ -28,6 +28,11 @@ REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / "config"
 
 
+# The code two sessions ran (core/provenance.py code_identity), the second from a changed tree.
+CODE_A = {"version": "0.1.0", "sources": "a" * 64, "git": {"commit": "1" * 40, "dirty": False}}
+CODE_B = {"version": "0.1.0", "sources": "b" * 64, "git": {"commit": "2" * 40, "dirty": True}}
+
+
 def write_run(run_dir: Path, overrides: list[str], times: dict[tuple[str, int], list],
               repeats: int | dict[int, int] = 3, run_json: dict | None = None) -> Path:
     """A run directory: times[(algorithm, population)] = one time (or None: a timeout) per
@@ -40,9 +45,10 @@ def write_run(run_dir: Path, overrides: list[str], times: dict[tuple[str, int], 
         "config_source": "config/smoke.yaml", "overrides": overrides, "backend": "inprocess",
         "record": False, "trials": 72, "sessions": [
             {"started": "2026-12-16T08:00:00", "pid": 1, "jobs": 2, "cluster": None,
-             "wall_s": 100.0, "exit_code": 130, "results": 40},
+             "wall_s": 100.0, "exit_code": 130, "results": 40, "code": CODE_A},
             {"started": "2026-12-16T09:00:00", "pid": 2, "jobs": 2, "cluster": None,
-             "wall_s": 50.0, "exit_code": 0, "results": 32}], **(run_json or {})}))
+             "wall_s": 50.0, "exit_code": 0, "results": 32, "code": CODE_B}],
+        **(run_json or {})}))
     limit = experiment.config.timing.time_limit_s
     with open(run_dir / "summary.csv", "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
@@ -129,7 +135,8 @@ def test_commands_wall_times_and_differences(written) -> None:
     assert f"swarm-nav report {' '.join(str(r) for r in runs)} -o {out}" in text
     runs_section = text.split("## Runs", 1)[1].split("##", 1)[0]
     # Two sessions of 100 s and 50 s; 72 trials of 2.0 s each, summed
-    assert runs_section.count("| 2026-12-16T08:00:00 | 2 | 2.5 min | 2.4 min |") == 4
+    assert runs_section.count("| 2026-12-16T08:00:00 | 2 | 1111111 (aaaaaaaaaaaa), "
+                              "2222222+changes (bbbbbbbbbbbb) | 2.5 min | 2.4 min |") == 4
     assert "| 2 of 2 agree |" in runs_section
     assert "| MISMATCH in 1 of 2: can-n04-a00-r01 |" in runs_section
     assert "`arena.side_m`=2.0" in runs_section and "`medium.ir_range_m`=0.3" in runs_section

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from swarm_nav.core.provenance import sources_digest
 from swarm_nav.experiment.sweep import WALL_TIME_FIELDS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -161,7 +162,11 @@ def test_a_resume_by_code_with_other_trajectories_exits_2_and_changes_nothing(
     # the refusal says so.
     run_json = json.loads((copy / "run.json").read_text())
     assert run_json["sessions"][0]["platform"]["numpy"] == np.__version__
+    assert run_json["sessions"][0]["code"]["sources"] == sources_digest()
     run_json["sessions"][0]["platform"] = {"machine": "elsewhere", "numpy": "0.0"}
+    # ... and by other code (run.json records each session's): the refusal names it.
+    run_json["sessions"][0]["code"] = {"version": "0.0", "sources": "f" * 64,
+                                       "git": {"commit": "abcdef0" + "0" * 33, "dirty": True}}
     (copy / "run.json").write_text(json.dumps(run_json))
     before = tree(copy)
     finished = [json.loads((t / "trial.json").read_text()) for t in (copy / "trials").iterdir()]
@@ -177,5 +182,7 @@ def test_a_resume_by_code_with_other_trajectories_exits_2_and_changes_nothing(
     assert f"does not reproduce {copy}'s trial {shortest['trial_id']}" in bad.stderr
     assert f"ticks {shortest['ticks']} -> " in bad.stderr
     assert "the run's sessions ran on {'machine': 'elsewhere'" in bad.stderr, bad.stderr
+    assert "the run's sessions ran code abcdef0+changes (ffffffffffff), this one runs " in (
+        bad.stderr)
     assert "this one runs on {'machine': " in bad.stderr
     assert tree(copy) == before

@@ -1,6 +1,6 @@
 """The runs of a report: how to make each again (its run_experiment.py command) and the table
-of what each is (config, backend, trials, outcomes, sessions, wall times, --verify) and how it
-differs from the primary run."""
+of what each is (config, backend, trials, outcomes, sessions, the code they ran, wall times,
+--verify) and how it differs from the primary run."""
 
 from __future__ import annotations
 
@@ -8,6 +8,18 @@ from collections.abc import Sequence
 
 from swarm_nav.analysis.markdown import fmt_duration, fmt_value, md_table
 from swarm_nav.analysis.run import Run
+from swarm_nav.core.provenance import describe
+
+
+def code_text(run: Run) -> str:
+    """The code the run's sessions ran (run.json records each session's), each once, in order:
+    a run resumed by other code shows both."""
+    seen: list[str] = []
+    for session in run.sessions or [{}]:
+        text = describe(session.get("code"))
+        if text not in seen:
+            seen.append(text)
+    return ", ".join(seen)
 
 
 def command_of(run: Run) -> str:
@@ -42,10 +54,10 @@ def runs_table(runs: Sequence[Run], primary: Run | None) -> str:
         backend = run.config.get("runtime", {}).get("backend", "processes")
         rows.append([f"`{run.path}`", run.name, backend, len(run.rows),
                      ", ".join(f"{k} {v}" for k, v in sorted(counts.items())),
-                     run.started, len(run.sessions) or 1, fmt_duration(elapsed),
+                     run.started, len(run.sessions) or 1, code_text(run), fmt_duration(elapsed),
                      fmt_duration(total), run.verify_text(),
                      differs or ("(primary)" if run is primary else "")])
     return md_table(["run directory", "config", "backend", "trials", "outcomes", "started",
-                   "sessions", "wall time", "trials' wall time, summed",
+                   "sessions", "code", "wall time", "trials' wall time, summed",
                    "--verify (both backends)", "differs from the primary in"], rows)
 
