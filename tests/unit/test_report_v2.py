@@ -159,12 +159,20 @@ def seq(tmp_path_factory) -> tuple[Path, str]:
     return run_dir, v2_part(out.read_text())
 
 
+def seq_report_text(run_dir: Path) -> str:
+    return (run_dir.parent / "R.md").read_text()
+
+
 def test_a_sequential_study_shows_its_verdicts_looks_and_boundaries(seq) -> None:
     run_dir, block = seq
     part = run_part(block, run_dir)
     assert part.startswith(f" ({load(run_dir).name}): sequential study")
     assert POST_HOC not in part
     assert ("sequential: --max-pairs 40 --looks 2 (looks at 20, 40 pairs), done" in part)
+    # How to regenerate it: the study's own command, its design included.
+    command = next(line for line in seq_report_text(run_dir).splitlines()
+                   if line.startswith("python run_experiment.py") and f"--out {run_dir} " in line)
+    assert command.endswith(" --until-decided --max-pairs 40 --looks 2 --jobs 2"), command
     # 20 + 40 + 40 pairs, against 3 x 40 at max-pairs everywhere
     assert "Pairs spent: 100 of 120; 17 % saved" in part
     c1_dir = obf(0.025)[0]

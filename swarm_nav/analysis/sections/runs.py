@@ -25,11 +25,16 @@ def code_text(run: Run) -> str:
 def command_of(run: Run) -> str:
     """The run_experiment.py command that makes this run directory again. The options that
     are config values (--backend, --verify, --no-record) are in run.json's overrides as the
-    --set assignments they stand for."""
+    --set assignments they stand for; a sequential study's design (run.json's `sequential`)
+    is its --until-decided --max-pairs --looks."""
     rj = run.run_json
     parts = ["python run_experiment.py", f"--config {rj.get('config_source', '?')}",
              f"--out {run.path}"]
     parts += [f"--set {o}" for o in rj.get("overrides", [])]
+    design = rj.get("sequential")
+    if isinstance(design, dict) and design.get("max_pairs") and design.get("looks"):
+        parts.append(f"--until-decided --max-pairs {design['max_pairs']} "
+                     f"--looks {design['looks']}")
     last = run.sessions[-1] if run.sessions else rj
     if last.get("cluster"):
         parts.append(f"--cluster {last['cluster']}")
