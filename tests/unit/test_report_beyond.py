@@ -143,3 +143,21 @@ def test_runs_whose_placements_differ_are_not_pooled(tmp_path: Path, placement: 
                            adaptive_times(base, rng, worse_at_11=False)))
     members = [[r.path for r in p.runs] for p in beyond.pools([main, same, moved])]
     assert members == [[main.path, same.path], [moved.path]]
+
+
+def test_pools_of_one_side_range_and_seed_are_told_apart_by_what_differs(tmp_path: Path) -> None:
+    """Two settings with the same arena side, IR range and seed (the ideal medium and the
+    e-puck board's, say) get headings that name what differs, not two equal headings."""
+    rng = np.random.default_rng(7)
+    base = study_times()
+    runs = [write_run(tmp_path / "main", OVERRIDES, base),
+            write_run(tmp_path / "new", NEW, adaptive_times(base, rng, worse_at_11=False)),
+            write_run(tmp_path / "noisy", [*NEW, "medium.preset=epuck_irrb"],
+                      adaptive_times(base, rng, worse_at_11=False))]
+    out = tmp_path / "R.md"
+    report.write_report(runs, out)
+    headings = [line for line in section(out.read_text()).splitlines()
+                if line.startswith("### ")]
+    assert len(headings) == 2 and headings[0] != headings[1]
+    assert headings[0].endswith(", `medium.preset`=none")
+    assert headings[1].endswith(", `medium.preset`=epuck_irrb")

@@ -20,10 +20,27 @@ BEYOND_MARK = {beyond_mod.BETTER: "▲", beyond_mod.NO_WORSE: "=",
                beyond_mod.INCONCLUSIVE: "?", beyond_mod.NOT_FEASIBLE: "n/f"}
 
 
-def _pool_name(pool: beyond_mod.Pool) -> str:
+# What never tells two pools' settings apart in their names (the side, IR range and seed are
+# named anyway; the algorithms and populations are what a run covers, not its setting).
+_NOT_NAMED = ("name", "seed", "algorithms", "populations", "arena.side_m", "medium.ir_range_m",
+              "controller.algorithm")
+
+
+def _pool_name(pool: beyond_mod.Pool, others: Sequence[beyond_mod.Pool] = ()) -> str:
+    """The pool's arena side, IR range and seed, and whatever else of its setting differs from
+    another pool's that shares those three (a noisy medium, the adaptive parameters)."""
     flat = pool.flat
-    return (f"arena side {fmt_value(flat.get('arena.side_m'))} m, IR range "
+    name = (f"arena side {fmt_value(flat.get('arena.side_m'))} m, IR range "
             f"{fmt_value(flat.get('medium.ir_range_m'))} m, seed {pool.runs[0].config.get('seed')}")
+    shared = [o.flat for o in others if o is not pool and all(
+        o.flat.get(k) == flat.get(k) for k in ("arena.side_m", "medium.ir_range_m"))
+        and o.runs[0].config.get("seed") == pool.runs[0].config.get("seed")]
+    differs = sorted({k for other in shared for k in set(flat) | set(other)
+                      if flat.get(k) != other.get(k) and k not in _NOT_NAMED
+                      and not k.startswith("runtime.")})
+    if differs:
+        name += ", " + ", ".join(f"`{k}`={fmt_value(flat.get(k, '-'))}" for k in differs)
+    return name
 
 
 def beyond_section(runs: Sequence[Run], primary: Run | None, fig_dir: Path,
@@ -58,7 +75,7 @@ def beyond_section(runs: Sequence[Run], primary: Run | None, fig_dir: Path,
     map_cells: dict[tuple[str, float], dict] = {}
     for pool in pools:
         names = ", ".join(f"`{r.path}`" for r in pool.runs)
-        body.append(f"### {_pool_name(pool)}\n\nRuns pooled: {names}; algorithms: "
+        body.append(f"### {_pool_name(pool, pools)}\n\nRuns pooled: {names}; algorithms: "
                     f"{', '.join(pool.algorithms)}.\n")
         if not pool.judged:
             body.append("No can and cardinality trials of this setting among the runs given: "
@@ -89,9 +106,10 @@ def beyond_section(runs: Sequence[Run], primary: Run | None, fig_dir: Path,
         body += ["<details><summary>statistics per algorithm and population</summary>\n",
                  groups_table(groups), "</details>\n"]
         if any(r is primary for r in pool.runs) and len(populations) >= 2:
+            setting = _pool_name(pool, pools).replace("`", "")
             png = plot_fig4(groups,
                             fig_dir / "beyond_fig4_time_vs_population.png",
-                            title=f"{_pool_name(pool)}\nrestricted mean time to target "
+                            title=f"{setting}\nrestricted mean time to target "
                                   f"(timeouts at {pool.limit_s:g} s), 95 % CI; reached/n")
             pngs.append(png)
             body.append(f"![Fig. 4 with the new algorithms]({link_dir}/{png.name})\n")
