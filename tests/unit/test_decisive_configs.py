@@ -267,7 +267,7 @@ def test_check_refuses_a_sequential_design_without_can_and_cardinality(
 
 # --- the v1 configs stay byte for byte ---------------------------------------------------------
 
-# The study configs whose runs the report already holds (docs/REPRODUCTION.md): issue 25 keeps
+# The study configs whose runs the v1 report holds (docs/REPRODUCTION_v1.md): issue 25 keeps
 # them as they ran, and the decisive study adds new files beside them.
 V1_SHA256 = {
     "config/paper_fig4.yaml":

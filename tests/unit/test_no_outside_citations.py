@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-# The study configs that produced docs/REPRODUCTION.md stay byte for byte as they ran, comments
+# The study configs that produced docs/REPRODUCTION_v1.md stay byte for byte as they ran, comments
 # included (docs/architecture.md §13).
 FROZEN = frozenset({
     "config/paper_fig4.yaml",

@@ -60,7 +60,8 @@ def _ids(argvs: list[list[str]]) -> list[str]:
 
 
 SWARM_NAV = [(doc.name, argv) for doc in DOCS for argv in commands(doc, "swarm-nav")]
-RUNS = [(doc.name, argv) for doc in [*DOCS, REPO / "docs" / "REPRODUCTION.md"]
+REPORTS = [REPO / "docs" / "REPRODUCTION.md", REPO / "docs" / "REPRODUCTION_v1.md"]
+RUNS = [(doc.name, argv) for doc in [*DOCS, *REPORTS]
         for argv in commands(doc, "run_experiment.py")]
 
 
