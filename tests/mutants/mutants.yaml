@@ -310,3 +310,31 @@
   original: "    if params is not _validated[0]:\n"
   mutated: "    if _validated[0] is None:\n"
   tests: [tests/unit/test_controllers_roles.py::test_make_controller_validates_every_params_object_it_is_given]
+
+- id: complex-product-sign
+  why: libm.mul adds ai bi where the product subtracts it, so every rotation of the world (sensor directions) is wrong
+  file: swarm_nav/core/libm.py
+  original: "    np.subtract(re, ai * bi, out=re)\n"
+  mutated: "    np.add(re, ai * bi, out=re)\n"
+  tests: [tests/unit/test_libm.py::test_complex_products_are_their_real_arithmetic_rounded_step_by_step]
+
+- id: session-code-dirty-ignored
+  why: a session run from a changed tree records its commit as if it were that commit's code
+  file: swarm_nav/core/provenance.py
+  original: "    return {\"commit\": commit, \"dirty\": None if status is None else bool(status)}\n"
+  mutated: "    return {\"commit\": commit, \"dirty\": False}\n"
+  tests: [tests/unit/test_provenance.py]
+
+- id: regenerate-a-study-as-a-sweep
+  why: the report's How to regenerate gives a sequential study's run as a plain sweep of one repeat
+  file: swarm_nav/analysis/sections/runs.py
+  original: "    if isinstance(design, dict) and design.get(\"max_pairs\") and design.get(\"looks\"):\n"
+  mutated: "    if False:\n"
+  tests: [tests/unit/test_report_v2.py::test_a_sequential_study_shows_its_verdicts_looks_and_boundaries]
+
+- id: beyond-headings-name-side-range-seed-only
+  why: two settings of one arena side, IR range and seed (ideal and e-puck media) get the same heading in the report
+  file: swarm_nav/analysis/sections/beyond.py
+  original: "    if differs:\n"
+  mutated: "    if False:\n"
+  tests: [tests/unit/test_report_beyond.py::test_pools_of_one_side_range_and_seed_are_told_apart_by_what_differs]
