@@ -112,7 +112,7 @@ def validate_clear_of(obstacles: Obstacles, roster: Sequence[RobotSpec], radius_
     """Raise ValueError naming the first robot whose disc overlaps an obstacle."""
     if not obstacles or not roster:
         return
-    xy = np.array([s.pose.x_m + 1j * s.pose.y_m for s in roster])
+    xy = np.array([complex(s.pose.x_m, s.pose.y_m) for s in roster])
     gap = obstacles.distance_to(xy).min(axis=1)
     bad = np.flatnonzero(gap < radius_m - _PLACEMENT_SLACK_M)
     if bad.size:
