@@ -47,6 +47,15 @@ PROTOCOL_KEYS = ("name", "seed", "repeats", "populations", "algorithms", "runtim
                  "controller.algorithm", "placement.arrangements")
 
 
+def config_difference(mine: dict, theirs: dict, ignore: tuple[str, ...] = (),
+                      ignore_prefixes: tuple[str, ...] = ("runtime.",)) -> dict[str, tuple]:
+    """{key: (theirs, mine)} of the flat config keys (Run.flat) whose values differ, in key
+    order, less the keys in `ignore` and those under `ignore_prefixes` (how a run ran)."""
+    return {k: (theirs.get(k), mine.get(k)) for k in sorted(set(mine) | set(theirs))
+            if mine.get(k) != theirs.get(k) and k not in ignore
+            and not k.startswith(ignore_prefixes)}
+
+
 def _flat(config: dict, prefix: str = "") -> dict:
     out = {}
     for key, value in config.items():

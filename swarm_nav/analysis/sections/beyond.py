@@ -11,7 +11,7 @@ from pathlib import Path
 from swarm_nav.analysis import beyond as beyond_mod
 from swarm_nav.analysis.markdown import fmt_percent, fmt_rate, fmt_value, md_table
 from swarm_nav.analysis.plots import plot_fig4, plot_sensitivity
-from swarm_nav.analysis.run import Run
+from swarm_nav.analysis.run import Run, config_difference
 from swarm_nav.analysis.sections.statistics import groups_table
 from swarm_nav.stats.summary import summarize
 
@@ -35,9 +35,7 @@ def _pool_name(pool: beyond_mod.Pool, others: Sequence[beyond_mod.Pool] = ()) ->
     shared = [o.flat for o in others if o is not pool and all(
         o.flat.get(k) == flat.get(k) for k in ("arena.side_m", "medium.ir_range_m"))
         and o.runs[0].config.get("seed") == pool.runs[0].config.get("seed")]
-    differs = sorted({k for other in shared for k in set(flat) | set(other)
-                      if flat.get(k) != other.get(k) and k not in _NOT_NAMED
-                      and not k.startswith("runtime.")})
+    differs = sorted({k for other in shared for k in config_difference(flat, other, _NOT_NAMED)})
     if differs:
         name += ", " + ", ".join(f"`{k}`={fmt_value(flat.get(k, '-'))}" for k in differs)
     return name

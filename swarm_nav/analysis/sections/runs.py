@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from swarm_nav.analysis.markdown import fmt_duration, fmt_value, md_table
-from swarm_nav.analysis.run import Run
+from swarm_nav.analysis.run import Run, config_difference
 from swarm_nav.core.provenance import describe
 
 
@@ -50,11 +50,9 @@ def runs_table(runs: Sequence[Run], primary: Run | None) -> str:
         elapsed, total = run.wall_times()
         differs = ""
         if primary is not None and run is not primary:
-            mine, theirs = run.flat, primary.flat
-            keys = sorted(k for k in set(mine) | set(theirs)
-                          if mine.get(k) != theirs.get(k)
-                          and k not in ("name", "seed", "controller.algorithm")
-                          and not k.startswith("runtime."))
+            mine = run.flat
+            keys = config_difference(mine, primary.flat,
+                                     ignore=("name", "seed", "controller.algorithm"))
             differs = ", ".join(f"`{k}`={fmt_value(mine.get(k, '-'))}" for k in keys)
         backend = run.config.get("runtime", {}).get("backend", "processes")
         rows.append([f"`{run.path}`", run.name, backend, len(run.rows),

@@ -12,7 +12,14 @@ from collections.abc import Sequence
 from swarm_nav.analysis import claims_v2
 from swarm_nav.analysis.claims import BASELINE, CANDIDATE
 from swarm_nav.analysis.markdown import fmt_percent, fmt_rate, md_table
-from swarm_nav.analysis.run import NO_RELAYING, POST_HOC, RelayingCell, Run, RunV2
+from swarm_nav.analysis.run import (
+    NO_RELAYING,
+    POST_HOC,
+    RelayingCell,
+    Run,
+    RunV2,
+    config_difference,
+)
 from swarm_nav.analysis.sections.crowding import crowding_table
 from swarm_nav.analysis.sections.v1 import claim_heading
 
@@ -236,10 +243,7 @@ _CELL_FREE_PREFIXES = ("runtime.",)
 
 
 def _config_difference(run: Run, base: Run) -> dict[str, tuple]:
-    mine, theirs = run.flat, base.flat
-    return {k: (theirs.get(k), mine.get(k)) for k in sorted(set(mine) | set(theirs))
-            if mine.get(k) != theirs.get(k) and k not in _CELL_FREE_KEYS
-            and not k.startswith(_CELL_FREE_PREFIXES)}
+    return config_difference(run.flat, base.flat, _CELL_FREE_KEYS, _CELL_FREE_PREFIXES)
 
 
 def sensitivity_cells(runs: Sequence[Run]) -> list[tuple[Run, list[tuple[Run, dict]]]]:
